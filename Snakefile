@@ -1,0 +1,20 @@
+# ttpace: from GPX courses, rider power curves and weather to race plans and a report.
+from snakemake.utils import min_version, validate
+
+min_version("8.0")
+
+
+configfile: "config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/courses.smk"
+
+
+rule all:
+    input:
+        all_targets(),
+    default_target: True

@@ -1,0 +1,46 @@
+# ttpace pipeline configuration: the science of a run. Every key is described, with
+# its default, in workflow/schemas/config.schema.yaml; an unknown key is an error.
+
+# Folders searched for courses (NAME.gpx, NAME.profile.csv). Dropping a file in one
+# of them adds that race.
+tracks_dirs: [data/tracks]
+riders_dir: data/riders
+# Narrow the run; empty means every course / rider found.
+courses: []
+riders: []
+
+course:
+  grid_step_m: 10
+  slope_k: 5
+  radius_points: 7
+  min_segment_length_m: 800
+
+model:
+  physics: realistic
+  fatigue: paper
+  overrides: {}
+
+# Wind: speed and the direction it blows FROM (meteorological). The paper's
+# "northward wind" blows toward the north, i.e. from the south (180 deg).
+weather:
+  calm: {wind_speed_mps: 0, wind_from_deg: 0, rain: false}
+  wind-toward-north-10: {wind_speed_mps: 10, wind_from_deg: 180, rain: false}
+  wind-toward-east-10: {wind_speed_mps: 10, wind_from_deg: 270, rain: false}
+  rain: {wind_speed_mps: 0, wind_from_deg: 0, rain: true}
+
+optimizer:
+  method: best
+  seed: 2229048
+  levels: {count: 10, low_cp_fraction: 0.8, high_cp_fraction: 1.35}
+  tree: {n: 1000, k: 10}
+
+studies:
+  seed: 2229048
+  wind_grid: {speeds_mps: [0, 2.5, 5, 7.5, 10], directions: 16}
+  random_winds: 10000
+  missed_targets: {races: 1000, sd_fraction: 0.02, stretch_m: null}
+  convergence:
+    rider: ganna
+    course: tokyo2020-men-itt
+    fallback_course: demo-hilly-loop
+    n: [100, 300, 1000, 3000]

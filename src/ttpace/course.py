@@ -1,0 +1,404 @@
+"""Course stage: GPX or profile CSV -> gridded course -> segments.
+
+The gridded course is a table on a regular grid of horizontal distance with the
+columns of :data:`COURSE_COLUMNS`; its segments are the stretches a rider holds
+one power on.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import gpxpy
+import gpxpy.gpx
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import geo
+from .errors import InputError, atomic_output
+
+log = logging.getLogger(__name__)
+
+COURSE_COLUMNS = [
+    "distance_m", "lat_deg", "lon_deg", "elevation_m", "east_m", "north_m",
+    "slope_rad", "heading_deg", "radius_m",
+]
+SEGMENT_COLUMNS = [
+    "segment_id", "start_m", "end_m", "length_m", "mean_grade",
+    "elevation_start_m", "elevation_end_m",
+]
+
+
+@dataclass(frozen=True)
+class CourseSettings:
+    """How a course is gridded and segmented (config key ``course``)."""
+
+    grid_step_m: float = 10.0
+    slope_k: int = 5
+    radius_points: int = 7
+    min_segment_length_m: float = 800.0
+    gap_warning_m: float = 500.0
+    spike_warning_grade: float = 0.35
+
+
+@dataclass
+class RawTrack:
+    path: Path
+    lat_deg: np.ndarray | None
+    lon_deg: np.ndarray | None
+    elevation_m: np.ndarray
+    distance_m: np.ndarray  # horizontal, cumulative from the first point
+    kind: str  # "gpx" or "profile"
+
+
+# --------------------------------------------------------------------- reading
+
+
+def sha256_of(path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def read_gpx(path) -> RawTrack:
+    """Track points of all segments in order (route points if no track), deduplicated."""
+    path = Path(path)
+    text = path.read_bytes()
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(path, f"line {exc.position[0]}", f"not valid XML ({exc})") from None
+    if root.tag.rsplit("}", 1)[-1] != "gpx":
+        raise InputError(path, "root element", f"valid XML but not GPX (root element <{root.tag}>)")
+    try:
+        gpx = gpxpy.parse(text.decode("utf-8", errors="replace"))
+    except gpxpy.gpx.GPXException as exc:
+        raise InputError(path, "", f"not a readable GPX file ({exc})") from None
+    points = [p for trk in gpx.tracks for seg in trk.segments for p in seg.points]
+    source = "track point"
+    if not points:
+        points = [p for rte in gpx.routes for p in rte.points]
+        source = "route point"
+    if not points:
+        raise InputError(path, "", "the GPX has no track or route points")
+    lat = np.array([p.latitude for p in points], dtype=float)
+    lon = np.array([p.longitude for p in points], dtype=float)
+    ele = np.array([np.nan if p.elevation is None else p.elevation for p in points], dtype=float)
+    bad = ~np.isfinite(lat) | ~np.isfinite(lon) | (np.abs(lat) > 90) | (np.abs(lon) > 180)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(path, f"{source} {i + 1}", f"invalid coordinates lat={lat[i]}, lon={lon[i]} "
+                         f"({int(bad.sum())} such points)")
+    missing = ~np.isfinite(ele)
+    if missing.any():
+        i = int(np.flatnonzero(missing)[0])
+        raise InputError(path, f"{source} {i + 1}",
+                         f"no elevation ({int(missing.sum())} of {ele.size} points lack <ele>)")
+    if np.any(np.abs(ele) > 9000):
+        i = int(np.flatnonzero(np.abs(ele) > 9000)[0])
+        raise InputError(path, f"{source} {i + 1}", f"absurd elevation {ele[i]} m")
+    if lat.size < 2:
+        raise InputError(path, "", "the GPX has only one point; a course needs at least two")
+    step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
+    keep = np.concatenate([[True], step > 0.0])  # consecutive duplicates carry no course
+    lat, lon, ele = lat[keep], lon[keep], ele[keep]
+    if lat.size < 2:
+        raise InputError(path, "", "all points are at the same place")
+    step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
+    distance = np.concatenate([[0.0], np.cumsum(step)])
+    return RawTrack(path, lat, lon, ele, distance, "gpx")
+
+
+def read_profile_csv(path) -> RawTrack:
+    """A course with no coordinates: columns ``distance_m, elevation_m``."""
+    path = Path(path)
+    try:
+        df = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise InputError(path, "", f"not a readable CSV ({exc})") from None
+    missing = [c for c in ("distance_m", "elevation_m") if c not in df.columns]
+    if missing:
+        raise InputError(path, "header", f"missing column(s) {', '.join(missing)}; "
+                         f"a profile needs distance_m, elevation_m (found {', '.join(df.columns)})")
+    values = {}
+    for col in ("distance_m", "elevation_m"):
+        num = pd.to_numeric(df[col].str.strip(), errors="coerce").to_numpy(float)
+        bad = ~np.isfinite(num)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(path, f"row {i + 2}, column {col}", f"not a number: {df[col].iloc[i]!r}")
+        values[col] = num
+    d, e = values["distance_m"], values["elevation_m"]
+    if d.size < 2:
+        raise InputError(path, "", "a profile needs at least two rows")
+    back = np.flatnonzero(np.diff(d) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise InputError(path, f"row {i + 2}", f"distance goes backwards or repeats "
+                         f"({d[i - 1]} m then {d[i]} m)")
+    return RawTrack(path, None, None, e, d - d[0], "profile")
+
+
+def read_track(path) -> RawTrack:
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, "", "no such file")
+    if path.name.endswith(".profile.csv"):
+        return read_profile_csv(path)
+    if path.suffix.lower() == ".gpx":
+        return read_gpx(path)
+    raise InputError(path, "", "unknown course format (expected .gpx or .profile.csv)")
+
+
+def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]:
+    """Warnings for recording gaps and elevation spikes, each saying where."""
+    messages = []
+    step = np.diff(track.distance_m)
+    for i in np.flatnonzero(step > settings.gap_warning_m)[:10]:
+        where = f"point {i + 1} to {i + 2} (km {track.distance_m[i] / 1000:.2f})"
+        if track.lat_deg is not None:
+            where += f" near lat {track.lat_deg[i]:.5f}, lon {track.lon_deg[i]:.5f}"
+        messages.append(f"{track.path}: {where}: gap of {step[i]:.0f} m between points")
+    grade = np.abs(np.diff(track.elevation_m)) / np.maximum(step, 1.0)
+    rise = np.abs(np.diff(track.elevation_m))
+    for i in np.flatnonzero((grade > settings.spike_warning_grade) & (rise > 5.0))[:10]:
+        messages.append(f"{track.path}: point {i + 2} (km {track.distance_m[i + 1] / 1000:.2f}): "
+                        f"elevation jumps {track.elevation_m[i + 1] - track.elevation_m[i]:+.1f} m "
+                        f"over {step[i]:.1f} m, likely a spike")
+    for m in messages:
+        log.warning(m)
+    return messages
+
+
+# -------------------------------------------------------------------- gridding
+
+
+def slope_rad(distance_m, elevation_m, k: int):
+    """``θ_i = atan((a_{i+k} − a_{i−k}) / (d_{i+k} − d_{i−k}))``, indices clipped at the ends [rad]."""
+    n = len(distance_m)
+    i = np.arange(n)
+    hi, lo = np.minimum(i + k, n - 1), np.maximum(i - k, 0)
+    return np.arctan((elevation_m[hi] - elevation_m[lo]) / (distance_m[hi] - distance_m[lo]))
+
+
+def grid_course(track: RawTrack, settings: CourseSettings) -> pd.DataFrame:
+    """Interpolate a track onto a regular grid of horizontal distance.
+
+    Slope is taken on the grid, not on the raw points, so that its smoothing
+    baseline (2 k grid steps) is the same whatever the spacing of the source.
+    """
+    step = settings.grid_step_m
+    total = float(track.distance_m[-1])
+    if total < 2 * step:
+        raise InputError(track.path, "", f"course is {total:.1f} m long, shorter than two grid "
+                         f"steps ({2 * step:g} m)")
+    grid = np.arange(0.0, total, step)
+    if total - grid[-1] > 1e-6:
+        grid = np.append(grid, total)
+    d = track.distance_m
+    elevation = np.interp(grid, d, track.elevation_m)
+    out = {"distance_m": grid}
+    if track.lat_deg is not None:
+        lat, lon = track.lat_deg, track.lon_deg
+        east, north, _ = geo.local_enu_m(lat, lon, track.elevation_m, lat[0], lon[0], track.elevation_m[0])
+        heading = geo.initial_bearing_deg(lat[:-1], lon[:-1], lat[1:], lon[1:])
+        heading = np.append(heading, heading[-1])
+        radius = geo.circle_radius_m(east, north, settings.radius_points)
+        out["lat_deg"] = np.interp(grid, d, lat)
+        out["lon_deg"] = np.interp(grid, d, lon)
+        out["elevation_m"] = elevation
+        out["east_m"] = np.interp(grid, d, east)
+        out["north_m"] = np.interp(grid, d, north)
+        out["heading_deg"] = geo.interp_angle_deg(grid, d, heading)
+        # Interpolate curvature, not radius, so an infinite radius (straight) blends correctly.
+        with np.errstate(divide="ignore"):
+            out["radius_m"] = 1.0 / np.interp(grid, d, 1.0 / radius)
+    else:
+        nan = np.full(grid.size, np.nan)
+        out.update(lat_deg=nan, lon_deg=nan, elevation_m=elevation, east_m=nan, north_m=nan,
+                   heading_deg=nan, radius_m=np.full(grid.size, np.inf))
+    out["slope_rad"] = slope_rad(grid, elevation, settings.slope_k)
+    return pd.DataFrame(out)[COURSE_COLUMNS]
+
+
+def elevation_gain_m(elevation_m) -> float:
+    return float(np.clip(np.diff(elevation_m), 0, None).sum())
+
+
+# ------------------------------------------------------------------ segmenting
+
+
+def _local_extrema(values) -> np.ndarray:
+    """Indices where ``values`` turns (strict sign change of its difference, plateaus once)."""
+    dv = np.diff(values)
+    nz = np.flatnonzero(dv != 0)
+    if nz.size < 2:
+        return np.array([], dtype=int)
+    s = np.sign(dv[nz])
+    turn = np.flatnonzero(s[1:] != s[:-1])
+    return nz[turn + 1]  # first index after the turning point's left difference
+
+
+def smooth(values, window: int):
+    """Centred moving average over ``window`` points, shrinking at the ends."""
+    if window <= 1:
+        return np.asarray(values, float)
+    kernel = np.ones(window)
+    num = np.convolve(values, kernel, mode="same")
+    den = np.convolve(np.ones(len(values)), kernel, mode="same")
+    return num / den
+
+
+def segment_boundaries(distance_m, elevation_m, slope, min_length_m: float, smoothing: int):
+    """Boundary distances [m] at extrema of smoothed elevation and of slope, merged.
+
+    Segments shorter than ``min_length_m`` are merged into the neighbour whose mean
+    grade is closest to theirs, shortest first, until none is left (or one segment).
+    """
+    distance_m = np.asarray(distance_m, float)
+    elev_s = smooth(elevation_m, 2 * smoothing + 1)
+    cand = np.union1d(_local_extrema(elev_s), _local_extrema(smooth(slope, 2 * smoothing + 1)))
+    cand = cand[(cand > 0) & (cand < distance_m.size - 1)]
+    bounds = np.concatenate([[0], cand, [distance_m.size - 1]]).astype(int)
+    elevation_m = np.asarray(elevation_m, float)
+    while bounds.size > 2:
+        lengths = np.diff(distance_m[bounds])
+        j = int(np.argmin(lengths))
+        if lengths[j] >= min_length_m:
+            break
+        grade = np.diff(elevation_m[bounds]) / lengths
+        if j == 0:
+            drop = 1
+        elif j == lengths.size - 1:
+            drop = j
+        else:
+            # merge toward the neighbour of most similar grade
+            drop = j if abs(grade[j - 1] - grade[j]) <= abs(grade[j + 1] - grade[j]) else j + 1
+        bounds = np.delete(bounds, drop)
+    return bounds
+
+
+def segment_table(course: pd.DataFrame, settings: CourseSettings) -> pd.DataFrame:
+    d = course["distance_m"].to_numpy()
+    e = course["elevation_m"].to_numpy()
+    b = segment_boundaries(d, e, course["slope_rad"].to_numpy(), settings.min_segment_length_m,
+                           settings.slope_k)
+    start, end = d[b[:-1]], d[b[1:]]
+    return pd.DataFrame({
+        "segment_id": np.arange(1, b.size),
+        "start_m": start, "end_m": end, "length_m": end - start,
+        "mean_grade": (e[b[1:]] - e[b[:-1]]) / (end - start),
+        "elevation_start_m": e[b[:-1]], "elevation_end_m": e[b[1:]],
+    })[SEGMENT_COLUMNS]
+
+
+def read_segments(path, course: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Read a (possibly hand-edited) segments CSV; checks it tiles the course."""
+    path = Path(path)
+    try:
+        df = pd.read_csv(path)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputError(path, "", f"not a readable CSV ({exc})") from None
+    for col in ("start_m", "end_m"):
+        if col not in df.columns:
+            raise InputError(path, "header", f"missing column {col}")
+        if not np.isfinite(pd.to_numeric(df[col], errors="coerce")).all():
+            raise InputError(path, f"column {col}", "non-numeric value")
+    s, e = df["start_m"].to_numpy(float), df["end_m"].to_numpy(float)
+    if np.any(e <= s):
+        i = int(np.flatnonzero(e <= s)[0])
+        raise InputError(path, f"row {i + 2}", "end_m is not after start_m")
+    if np.any(np.abs(s[1:] - e[:-1]) > 1e-6):
+        i = int(np.flatnonzero(np.abs(s[1:] - e[:-1]) > 1e-6)[0]) + 1
+        raise InputError(path, f"row {i + 2}", "segment does not start where the previous one ends")
+    if course is not None:
+        total = course["distance_m"].iloc[-1]
+        if abs(s[0]) > 1e-6 or abs(e[-1] - total) > 1e-3 * course["distance_m"].diff().max():
+            raise InputError(path, "", f"segments span {s[0]}..{e[-1]} m but the course is 0..{total} m")
+    if "segment_id" not in df.columns:
+        df.insert(0, "segment_id", np.arange(1, len(df) + 1))
+    return df
+
+
+# ---------------------------------------------------------------------- output
+
+
+def build_course(path, settings: CourseSettings = CourseSettings()):
+    """Read, check and grid a course file. Returns (course, segments, metadata)."""
+    track = read_track(path)
+    warnings = warn_gaps_and_spikes(track, settings)
+    course = grid_course(track, settings)
+    segments = segment_table(course, settings)
+    meta = {
+        "source_file": str(path),
+        "source_sha256": sha256_of(path),
+        "kind": track.kind,
+        "n_source_points": int(track.distance_m.size),
+        "total_length_m": float(course["distance_m"].iloc[-1]),
+        "elevation_gain_m": elevation_gain_m(course["elevation_m"].to_numpy()),
+        "elevation_min_m": float(course["elevation_m"].min()),
+        "elevation_max_m": float(course["elevation_m"].max()),
+        "n_segments": int(len(segments)),
+        "settings": asdict(settings),
+        "warnings": warnings,
+    }
+    return course, segments, meta
+
+
+def write_course(course: pd.DataFrame, meta: dict, out_path) -> None:
+    table = pa.Table.from_pandas(course, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           b"ttpace": json.dumps(meta).encode()})
+    with atomic_output(out_path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_course(path):
+    """Gridded course table and its metadata dict."""
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise InputError(path, "", f"not a course Parquet file ({exc})") from None
+    missing = [c for c in COURSE_COLUMNS if c not in table.column_names]
+    if missing:
+        raise InputError(path, "columns", f"missing {', '.join(missing)}; not a ttpace course")
+    meta = json.loads((table.schema.metadata or {}).get(b"ttpace", b"{}"))
+    return table.to_pandas(), meta
+
+
+def has_headings(course: pd.DataFrame) -> bool:
+    return bool(np.isfinite(course["heading_deg"]).all())
+
+
+def course_name(path) -> str:
+    name = Path(path).name
+    return name[: -len(".profile.csv")] if name.endswith(".profile.csv") else Path(path).stem
+
+
+def discover_courses(directories) -> dict[str, str]:
+    """Course name -> file, for every GPX and profile CSV in ``directories``.
+
+    A profile that shares its name with a GPX is called ``NAME-profile`` so both run.
+    """
+    found: dict[str, str] = {}
+    profiles = []
+    for directory in directories:
+        directory = Path(directory)
+        if not directory.is_dir():
+            continue
+        for f in sorted(directory.iterdir()):
+            if f.suffix.lower() == ".gpx":
+                found.setdefault(course_name(f), str(f))
+            elif f.name.endswith(".profile.csv"):
+                profiles.append(f)
+    for f in profiles:
+        name = course_name(f)
+        found.setdefault(name if name not in found else f"{name}-profile", str(f))
+    return dict(sorted(found.items()))
