@@ -234,10 +234,13 @@ def elevation_gain_m(elevation_m) -> float:
 # ------------------------------------------------------------------ segmenting
 
 
-def _local_extrema(values) -> np.ndarray:
-    """Indices where ``values`` turns (strict sign change of its difference, plateaus once)."""
+def _local_extrema(values, tol: float) -> np.ndarray:
+    """Indices where ``values`` turns (sign change of its difference, plateaus once).
+
+    Differences within ``tol`` count as flat, so rounding noise on a constant grade
+    makes no extremum."""
     dv = np.diff(values)
-    nz = np.flatnonzero(dv != 0)
+    nz = np.flatnonzero(np.abs(dv) > tol)
     if nz.size < 2:
         return np.array([], dtype=int)
     s = np.sign(dv[nz])
@@ -263,7 +266,7 @@ def segment_boundaries(distance_m, elevation_m, slope, min_length_m: float, smoo
     """
     distance_m = np.asarray(distance_m, float)
     elev_s = smooth(elevation_m, 2 * smoothing + 1)
-    cand = np.union1d(_local_extrema(elev_s), _local_extrema(smooth(slope, 2 * smoothing + 1)))
+    cand = np.union1d(_local_extrema(elev_s, 1e-6), _local_extrema(smooth(slope, 2 * smoothing + 1), 1e-9))
     cand = cand[(cand > 0) & (cand < distance_m.size - 1)]
     bounds = np.concatenate([[0], cand, [distance_m.size - 1]]).astype(int)
     elevation_m = np.asarray(elevation_m, float)
