@@ -38,6 +38,57 @@ def _course(args):
     print(json.dumps({k: meta[k] for k in ("total_length_m", "elevation_gain_m", "n_segments")}))
 
 
+def _fit(args):
+    from .rider import fit_rider, write_json
+
+    card = args.card
+    if card is None:
+        beside = Path(args.mmp).with_name(Path(args.mmp).name.replace(".mmp.csv", "") + ".yaml")
+        card = beside if beside.exists() else None
+    result = fit_rider(args.mmp, card)
+    write_json(result, args.output)
+    print(json.dumps({k: result[k] for k in ("cp_w", "w_prime_j", "pmax_w", "a_w", "rmse_w",
+                                             "poorly_determined")}))
+
+
+def _mmp(args):
+    from .mmp import mmp_from_rides, write_mmp
+
+    df = mmp_from_rides(args.rides)
+    write_mmp(df, args.output)
+    print(df.to_string(index=False))
+
+
+def _riders_report(args):
+    import pandas as pd
+
+    from . import plots
+    from .errors import atomic_output
+    from .rider import read_fitted
+
+    fits = {Path(f).stem: read_fitted(f) for f in args.fits}
+    plots.save(plots.power_duration(fits), Path(args.figure))
+    rows = []
+    for name, fit in fits.items():
+        rows.append({"rider": name, "model": "omni-pd", **{k: fit[k] for k in
+                     ("cp_w", "w_prime_j", "pmax_w", "a_w", "rmse_w", "n_points")},
+                     "cp_w_stderr": fit["cp_w_stderr"], "w_prime_j_stderr": fit["w_prime_j_stderr"],
+                     "fixed": " ".join(fit["fixed_parameters"]),
+                     "poorly_determined": " ".join(fit["poorly_determined"])})
+        for c in fit["classic"]:
+            rows.append({"rider": name, **c})
+    table = pd.DataFrame(rows)
+    cols = ["rider", "model", "cp_w", "cp_w_stderr", "w_prime_j", "w_prime_j_stderr", "pmax_w",
+            "pmax_w_stderr", "a_w", "rmse_w", "n_points", "fixed", "poorly_determined", "note"]
+    table = table.reindex(columns=cols)
+    stem = Path(args.table)
+    with atomic_output(stem.with_suffix(".csv")) as tmp:
+        table.to_csv(tmp, index=False, float_format="%.4g")
+    with atomic_output(stem.with_suffix(".md")) as tmp:
+        tmp.write_text(table.astype(object).where(table.notna(), "").to_markdown(index=False, floatfmt=".4g")
+                       + "\n")
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="ttpace", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true")
@@ -54,6 +105,23 @@ def build_parser():
     c.add_argument("--radius-points", type=int, default=7)
     c.add_argument("--min-segment-length-m", type=float, default=800.0)
     c.set_defaults(func=_course)
+
+    f = sub.add_parser("fit", help="fit Omni-PD (and the classic models) to a power curve")
+    f.add_argument("mmp", help="NAME.mmp.csv: duration_s, power_w, source")
+    f.add_argument("-o", "--output", required=True, help="fitted rider JSON")
+    f.add_argument("--card", help="rider card YAML (default: NAME.yaml beside the curve)")
+    f.set_defaults(func=_fit)
+
+    m = sub.add_parser("mmp", help="maximal-mean-power curve from rides (GPX with power, FIT)")
+    m.add_argument("rides", nargs="+")
+    m.add_argument("-o", "--output", required=True, help="NAME.mmp.csv")
+    m.set_defaults(func=_mmp)
+
+    r = sub.add_parser("riders-report", help="power-duration figure and model table of fitted riders")
+    r.add_argument("fits", nargs="+")
+    r.add_argument("--figure", required=True, help="figure path without extension")
+    r.add_argument("--table", required=True, help="table path without extension")
+    r.set_defaults(func=_riders_report)
     return p
 
 

@@ -70,3 +70,23 @@ def course_segments(course, segments, name):
     ax.set(xlabel="distance [km]", ylabel="elevation [m]",
            title=f"{name}: {len(segments)} segments (chords show each segment's mean grade)")
     return fig
+
+
+def power_duration(riders: dict):
+    """Power-duration curves of fitted riders with their points, log time (paper's Figure 4)."""
+    from .power_models import omni_pd_power
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    t = np.logspace(0, np.log10(7200), 300)
+    for i, (name, fit) in enumerate(riders.items()):
+        color = f"C{i}"
+        ax.semilogx(t, omni_pd_power(t, fit["cp_w"], fit["w_prime_j"], fit["pmax_w"], fit["a_w"]),
+                    color=color, label=f"{name}: CP {fit['cp_w']:.0f} W, W' {fit['w_prime_j'] / 1000:.1f} kJ")
+        pts = fit.get("points", {})
+        ax.scatter(pts.get("duration_s", []), pts.get("power_w", []), color=color, zorder=3, s=18)
+    ax.axvline(1800, color="0.6", ls=":", lw=1)
+    ax.text(1800, ax.get_ylim()[1] * 0.97, " T_CPmax", va="top", fontsize=8, color="0.4")
+    ax.set(xlabel="duration [s]", ylabel="maximal mean power [W]", title="Omni-PD power-duration curves")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

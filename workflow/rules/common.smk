@@ -2,6 +2,7 @@
 import os
 
 from ttpace.course import discover_courses
+from ttpace.rider import discover_riders
 
 
 def _select(found, wanted, what):
@@ -17,6 +18,8 @@ def _select(found, wanted, what):
 
 COURSE_FILES = _select(discover_courses(config["tracks_dirs"]), config["courses"], "courses")
 COURSES = list(COURSE_FILES)
+RIDER_CARDS = _select(discover_riders(config["riders_dir"]), config["riders"], "riders")
+RIDERS = list(RIDER_CARDS)
 
 
 def course_file(wildcards):
@@ -36,4 +39,6 @@ def all_targets():
     return (
         expand("results/courses/{course}.parquet", course=COURSES)
         + course_figures()
+        + expand("results/riders/{rider}.json", rider=RIDERS)
+        + ["results/report/figures/riders-power-duration.png", "results/report/tables/rider-models.md"]
     )

@@ -1,0 +1,235 @@
+from datetime import datetime, timedelta, timezone
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ttpace import mmp as M
+from ttpace import power_models as pm
+from ttpace import rider as R
+from ttpace.cli import main as cli
+
+DURATIONS = np.array([1, 5, 15, 30, 60, 120, 180, 300, 600, 900, 1200, 1800, 2400, 3600, 5400])
+PARAM_SETS = [  # (CP, W', Pmax, A): a TT specialist, a puncheur, an elite woman
+    (450.0, 25000.0, 1300.0, 25.0),
+    (400.0, 20000.0, 1500.0, 40.0),
+    (270.0, 15000.0, 950.0, 15.0),
+]
+
+
+def curve_csv(path, t, p):
+    pd.DataFrame({"duration_s": t, "power_w": p, "source": "synthetic"}).to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("params", PARAM_SETS)
+def test_fit_recovers_exact_parameters(params):
+    p = pm.omni_pd_power(DURATIONS, *params)
+    fit = R.fit_omni_pd(pd.DataFrame({"duration_s": DURATIONS, "power_w": p}))
+    # Noise-free points: the least-squares optimum is the truth; 1e-4 relative is the
+    # solver's convergence level, far tighter than any physically meaningful difference.
+    for name, true in zip(R.OMNI_PARAMS, params):
+        assert fit[name] == pytest.approx(true, rel=1e-4), name
+    assert fit["rmse_w"] < 1e-3
+
+
+@pytest.mark.parametrize("params", PARAM_SETS)
+def test_fit_recovers_parameters_with_noise(params):
+    rng = np.random.default_rng(42)
+    true = pm.omni_pd_power(DURATIONS, *params)
+    noisy = true * (1 + rng.normal(0, 0.01, DURATIONS.size))
+    fit = R.fit_omni_pd(pd.DataFrame({"duration_s": DURATIONS, "power_w": noisy}))
+    # 1 % noise on 15 points: CP sits within 3 standard errors of the truth, and the
+    # standard error itself is a few watts; W' and A, less constrained, within 3 sigma too.
+    for name, value in zip(R.OMNI_PARAMS, params):
+        assert abs(fit[name] - value) < 3 * fit[f"{name}_stderr"] + 1e-9, name
+    assert fit["cp_w_stderr"] < 0.02 * params[0]
+    assert fit["rmse_w"] == pytest.approx(0.01 * true.mean(), rel=0.6)
+
+
+def test_fixed_parameters_and_flags():
+    t = np.array([1218.0])
+    fit = R.fit_omni_pd(pd.DataFrame({"duration_s": t, "power_w": [284.0]}),
+                        fixed={"w_prime_j": 16000, "pmax_w": 1000, "a_w": 15})
+    # Closed form with the others fixed: CP = P − W'/t · (1 − exp(−t (Pmax − CP)/W')); the
+    # exponential is e^-55, so CP = 284 − 16000/1218.
+    assert fit["cp_w"] == pytest.approx(284 - 16000 / 1218, rel=1e-6)
+    assert fit["poorly_determined"] == ["cp_w"] and fit["cp_w_stderr"] is None
+    with pytest.raises(R.InputError, match="1 point.*cannot fit 4 free"):
+        R.fit_omni_pd(pd.DataFrame({"duration_s": t, "power_w": [284.0]}))
+
+
+def test_inverse_round_trip():
+    cp, wp, pmax, a = PARAM_SETS[0]
+    p = np.linspace(cp + 1e-3, pmax - 1e-3, 20001)
+    t = pm.omni_pd_time_to_exhaustion(p, cp, wp, pmax, a)
+    # The issue asks 1e-9 relative; the root is found to float rounding.
+    np.testing.assert_allclose(pm.omni_pd_power(t, cp, wp, pmax, a), p, rtol=1e-9)
+    assert np.all(np.diff(t) < 0)
+    edge = pm.omni_pd_time_to_exhaustion([cp, cp - 10, pmax, pmax + 10, np.nan], cp, wp, pmax, a)
+    assert np.isinf(edge[0]) and np.isinf(edge[1]) and edge[2] == 0 and edge[3] == 0 and np.isnan(edge[4])
+
+
+def test_omni_pd_limits():
+    cp, wp, pmax, a = PARAM_SETS[1]
+    assert pm.omni_pd_power(0.0, cp, wp, pmax, a) == pmax
+    assert pm.omni_pd_power(1e-6, cp, wp, pmax, a) == pytest.approx(pmax, rel=1e-6)
+    # At T_CPmax the two branches meet; beyond it A ln(t/T_CPmax) is subtracted: at 2 T_CPmax, A ln 2.
+    below = pm.omni_pd_power(3600, cp, wp, pmax, 0.0)
+    assert pm.omni_pd_power(3600, cp, wp, pmax, a) == pytest.approx(below - a * np.log(2), rel=1e-12)
+
+
+def test_classic_models_closed_forms():
+    t = np.array([120.0, 300.0, 600.0, 1200.0])
+    fit = R.fit_classic(pd.DataFrame({"duration_s": t, "power_w": pm.cp2_power(t, 380, 18000)}))
+    cp2 = fit[0]
+    assert cp2["cp_w"] == pytest.approx(380, rel=1e-6) and cp2["w_prime_j"] == pytest.approx(18000, rel=1e-6)
+    p3 = pm.morton3_power(t, 380, 18000, 1200)
+    m3 = R.fit_classic(pd.DataFrame({"duration_s": t, "power_w": p3}))[1]
+    assert (m3["cp_w"], m3["w_prime_j"], m3["pmax_w"]) == pytest.approx((380, 18000, 1200), rel=1e-4)
+    # Morton's t = W'/(P − CP) + W'/(CP − Pmax) holds for the powers the model returns.
+    np.testing.assert_allclose(18000 / (p3 - 380) + 18000 / (380 - 1200), t, rtol=1e-12)
+
+
+def test_shipped_riders_fit(tmp_path):
+    for name in ("ganna", "vanderpoel", "dygert"):
+        out = tmp_path / f"{name}.json"
+        assert cli(["fit", f"data/riders/{name}.mmp.csv", "-o", str(out)]) == 0
+        fit = R.read_fitted(out)
+        assert fit["pmax_w"] > fit["cp_w"] > 0 and fit["w_prime_j"] > 0 and fit["a_w"] >= 0
+        assert fit["input_sha256"] and fit["card_file"].endswith(f"{name}.yaml")
+    # The puncheur has the higher sprint, the specialist the higher CP (the paper's Figure 4).
+    g, v = R.read_fitted(tmp_path / "ganna.json"), R.read_fitted(tmp_path / "vanderpoel.json")
+    assert g["cp_w"] > v["cp_w"] and v["pmax_w"] > g["pmax_w"]
+
+
+def test_shipped_curves_cite_published_figures(shared_data):
+    published = pd.read_csv(shared_data / "riders" / "published-power.csv")
+    for name in ("ganna", "vanderpoel", "dygert"):
+        curve = R.read_mmp(f"data/riders/{name}.mmp.csv")
+        assert curve["source"].str.contains("http").all()
+        for p in curve["power_w"]:
+            text = published.to_string()
+            assert f"{p:g}" in text, (name, p)
+
+
+# ------------------------------------------------------------- rides -> MMP
+
+
+def test_mmp_of_known_ride():
+    """An hour at 200 W with 5 min at 400 W inside: the answer is known by construction."""
+    p = np.full(3600, 200.0)
+    p[1000:1300] = 400.0
+    best = M.best_mean_power([p], (1, 300, 600, 3600))
+    np.testing.assert_allclose(best, [400, 400, (300 * 400 + 300 * 200) / 600, (300 * 400 + 3300 * 200) / 3600])
+
+
+def test_gaps_split_rides_and_are_not_zero():
+    t = np.concatenate([np.arange(0, 600), np.arange(1200, 1800)])  # a 10-min stop in the middle
+    p = np.full(t.size, 300.0)
+    t = np.delete(t, [100, 101])  # two dropped samples: bridged
+    p = np.delete(p, [100, 101])
+    pieces = M.one_hz_pieces(t, p)
+    assert [x.size for x in pieces] == [600, 600]
+    best = M.best_mean_power(pieces, (600, 900))
+    assert best[0] == 300.0 and np.isnan(best[1])  # no 15-min window spans the stop
+
+
+def _gpx_ride(path, powers, start=datetime(2024, 5, 1, 8, tzinfo=timezone.utc), ns=True):
+    pts = []
+    for i, w in enumerate(powers):
+        ts = (start + timedelta(seconds=i)).strftime("%Y-%m-%dT%H:%M:%SZ")
+        ext = f"<extensions><power>{w}</power></extensions>" if w is not None else ""
+        pts.append(f'<trkpt lat="{45 + i * 1e-4}" lon="7"><ele>100</ele><time>{ts}</time>{ext}</trkpt>')
+    path.write_text('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                    f"<trk><trkseg>{''.join(pts)}</trkseg></trk></gpx>")
+    return path
+
+
+def _fit_ride(path, powers, start=datetime(2024, 5, 1, 8, tzinfo=timezone.utc)):
+    from garmin_fit_sdk import Encoder, Profile
+
+    enc = Encoder()
+    enc.write_mesg({"mesg_num": Profile["mesg_num"]["FILE_ID"], "type": "activity",
+                    "manufacturer": "development", "product": 0, "time_created": start})
+    for i, w in enumerate(powers):
+        enc.write_mesg({"mesg_num": Profile["mesg_num"]["RECORD"],
+                        "timestamp": start + timedelta(seconds=i), "power": int(w)})
+    path.write_bytes(enc.close())
+    return path
+
+
+def test_mmp_cli_best_of_gpx_and_fit(tmp_path):
+    a = np.full(900, 250)
+    a[100:160] = 500
+    b = np.full(1300, 320)
+    ride_a = _gpx_ride(tmp_path / "a.gpx", a.tolist())
+    ride_b = _fit_ride(tmp_path / "b.fit", b.tolist())
+    out = tmp_path / "me.mmp.csv"
+    assert cli(["mmp", str(ride_a), str(ride_b), "-o", str(out)]) == 0
+    curve = R.read_mmp(out)
+    got = dict(zip(curve["duration_s"], curve["power_w"]))
+    assert got[60] == 500 and got[600] == 320 and got[1200] == 320
+    assert 1800 not in got  # neither ride is 30 min long
+    assert "a.gpx" in curve.set_index("duration_s").loc[60, "source"]
+    assert "b.fit" in curve.set_index("duration_s").loc[600, "source"]
+
+
+# --------------------------------------------------------------- bad input
+
+CURVES = {
+    "few": ("duration_s,power_w\n60,500\n300,400\n", "2 point(s) cannot fit 3 free"),
+    "zero": ("duration_s,power_w\n0,500\n300,400\n", "row 2, column duration_s: must be a positive number"),
+    "negative": ("duration_s,power_w\n60,-5\n300,400\n", "row 2, column power_w: must be a positive number"),
+    "nan": ("duration_s,power_w\n60,abc\n300,400\n", "row 2, column power_w: must be a positive number"),
+    "rising": ("duration_s,power_w\n60,500\n300,520\n600,400\n1200,380\n", "rows 2 and 3: power rises"),
+    "dupes": ("duration_s,power_w\n60,500\n60,480\n600,400\n1200,380\n", "rows 2, 3: duration 60 s given twice"),
+    "nocol": ("seconds,power_w\n60,500\n", "missing column duration_s"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CURVES))
+def test_bad_curves(tmp_path, capsys, case):
+    text, expected = CURVES[case]
+    f = tmp_path / f"{case}.mmp.csv"
+    f.write_text(text)
+    (tmp_path / f"{case}.yaml").write_text("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\n"
+                                            "fit: {fixed: {a_w: 20}}\n")
+    out = tmp_path / "out.json"
+    assert cli(["fit", str(f), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and expected in err, err
+    assert not out.exists()
+
+
+CARDS = {
+    "nomass": ("name: X\nbike_mass_kg: 8\ncda_m2: 0.2\n", "key 'mass_kg': missing"),
+    "unknown": ("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\nheight_cm: 180\n", "key 'height_cm': unknown key"),
+    "badmass": ("name: X\nmass_kg: heavy\nbike_mass_kg: 8\ncda_m2: 0.2\n", "key 'mass_kg': must be a positive number"),
+    "badfix": ("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\nfit: {fixed: {ftp: 3}}\n", "not an Omni-PD parameter"),
+    "notyaml": ("name: [unclosed\n", "not valid YAML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CARDS))
+def test_bad_cards(tmp_path, capsys, case):
+    text, expected = CARDS[case]
+    curve = curve_csv(tmp_path / "c.mmp.csv", DURATIONS, pm.omni_pd_power(DURATIONS, *PARAM_SETS[0]))
+    card = tmp_path / f"{case}.yaml"
+    card.write_text(text)
+    out = tmp_path / "out.json"
+    assert cli(["fit", str(curve), "--card", str(card), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(card) in err and expected in err, err
+    assert not out.exists()
+
+
+def test_ride_without_power(tmp_path, capsys):
+    ride = _gpx_ride(tmp_path / "nopower.gpx", [None] * 50)
+    out = tmp_path / "x.mmp.csv"
+    assert cli(["mmp", str(ride), "-o", str(out)]) == 2
+    assert "no power readings" in capsys.readouterr().err and not out.exists()
+    bad = tmp_path / "junk.fit"
+    bad.write_bytes(b"not a fit file at all")
+    assert cli(["mmp", str(bad), "-o", str(out)]) == 2
+    assert "junk.fit" in capsys.readouterr().err and not out.exists()
