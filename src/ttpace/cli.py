@@ -26,7 +26,7 @@ def _course(args):
     C.write_course(course, meta, out)
     from .errors import atomic_output
     with atomic_output(seg_path) as tmp:
-        segments.to_csv(tmp, index=False, float_format="%.6g")
+        segments.to_csv(tmp, index=False, float_format="%.10g")
     if args.figures:
         name = C.course_name(args.track) if not args.name else args.name
         fig_dir = Path(args.figures)
@@ -89,6 +89,60 @@ def _riders_report(args):
                        + "\n")
 
 
+def _model_params(args, base=None):
+    from . import physics as ph
+
+    return ph.parse_params(args.param or [], base)
+
+
+def _simulate(args):
+    import numpy as np
+    import pandas as pd
+
+    from .simulate import load_model, plan_to_segment_powers, summary
+
+    model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
+    if args.plan:
+        try:
+            plan = pd.read_csv(args.plan)
+        except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+            raise InputError(args.plan, "", f"not a readable plan CSV ({exc})") from None
+        powers = plan_to_segment_powers(plan, model.segments, args.plan)[None, :]
+    else:
+        powers = np.full((1, model.n_segments), args.power)
+    res = model.simulate(powers, splits=True)
+    out = summary(model, powers, res)
+    from dataclasses import asdict
+
+    out["params"] = asdict(model.params)
+    if args.trace:
+        from .errors import atomic_output
+
+        with atomic_output(args.trace) as tmp:
+            model.trace(powers[0]).to_csv(tmp, index=False, float_format="%.6g")
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        t = out["finish_time_s"]
+        print(f"finish {t:.1f} s ({t / 60:.2f} min), {out['average_speed_mps'] * 3.6:.2f} km/h, "
+              f"lowest energy {out['min_energy']:.3f}" if t else "did not finish (stalled)")
+
+
+def _add_model_args(p):
+    p.add_argument("--course", required=True, help="course Parquet (results/courses/NAME.parquet)")
+    p.add_argument("--rider", required=True, help="fitted rider JSON (results/riders/NAME.json)")
+    p.add_argument("--rider-card", help="rider card YAML (mass, bike mass, CdA, C_rr)")
+    p.add_argument("--segments", help="segments CSV (default: beside the course)")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="override a model parameter (repeatable): " + ", ".join(_param_names()))
+
+
+def _param_names():
+    from .physics import PARAM_NAMES
+
+    return PARAM_NAMES
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="ttpace", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true")
@@ -122,6 +176,15 @@ def build_parser():
     r.add_argument("--figure", required=True, help="figure path without extension")
     r.add_argument("--table", required=True, help="table path without extension")
     r.set_defaults(func=_riders_report)
+
+    s = sub.add_parser("simulate", help="race one strategy: constant power or a plan")
+    _add_model_args(s)
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--power", type=float, help="constant power [W]")
+    g.add_argument("--plan", help="plan CSV: segment_id, power_w (or start_m, end_m, power_w)")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--trace", help="write the full trace (time, distance, speed, power, energy) CSV")
+    s.set_defaults(func=_simulate)
     return p
 
 
@@ -134,6 +197,8 @@ def main(argv=None):
     except InputError as exc:
         print(f"ttpace: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        return 1
     return 0
 
 

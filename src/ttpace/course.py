@@ -322,7 +322,8 @@ def read_segments(path, course: pd.DataFrame | None = None) -> pd.DataFrame:
         raise InputError(path, f"row {i + 2}", "segment does not start where the previous one ends")
     if course is not None:
         total = course["distance_m"].iloc[-1]
-        if abs(s[0]) > 1e-6 or abs(e[-1] - total) > 1e-3 * course["distance_m"].diff().max():
+        # Hand-edited files round; within a metre is the same course end.
+        if abs(s[0]) > 1.0 or abs(e[-1] - total) > 1.0:
             raise InputError(path, "", f"segments span {s[0]}..{e[-1]} m but the course is 0..{total} m")
     if "segment_id" not in df.columns:
         df.insert(0, "segment_id", np.arange(1, len(df) + 1))
