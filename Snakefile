@@ -13,6 +13,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/courses.smk"
 include: "workflow/rules/riders.smk"
+include: "workflow/rules/plans.smk"
 
 
 rule all:

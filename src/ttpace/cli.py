@@ -128,6 +128,46 @@ def _simulate(args):
               f"lowest energy {out['min_energy']:.3f}" if t else "did not finish (stalled)")
 
 
+def _optimize(args):
+    from dataclasses import asdict
+
+    from .course import sha256_of
+    from .errors import atomic_output
+    from .optimize import optimise, plan_table, power_levels
+    from .rider import write_json
+    from .simulate import default_segments_path, load_model
+
+    model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
+    if args.levels:
+        try:
+            levels = [float(x) for x in args.levels.split(",")]
+        except ValueError:
+            raise InputError("--levels", args.levels, "expected comma-separated watts, e.g. 350,400,450") from None
+        if len(levels) < 2 or min(levels) <= 0:
+            raise InputError("--levels", args.levels, "need at least two positive levels")
+    else:
+        levels = power_levels(model.cp_w, args.level_count, args.low_cp_fraction, args.high_cp_fraction)
+    # Plans are reproduced exactly only with the optimised powers, so round before the final race.
+    plan = optimise(model, args.method, levels, n=args.n, k=args.k, seed=args.seed)
+    table = plan_table(model, plan)
+    plan.finish_time_s = float(table["split_time_s"].iloc[-1])
+    out = Path(args.output)
+    seg_path = args.segments or default_segments_path(args.course)
+    summary = {
+        "finish_time_s": plan.finish_time_s, "optimizer": plan.method, "method": args.method,
+        "settings": plan.settings, "seed": args.seed, "wall_time_s": plan.wall_time_s,
+        "levels_w": [float(x) for x in levels], "params": asdict(model.params),
+        "inputs": {name: {"file": str(f), "sha256": sha256_of(f)} for name, f in
+                   (("course", args.course), ("segments", seg_path), ("rider", args.rider),
+                    ("rider_card", args.rider_card)) if f},
+        "min_energy": float(table["energy_end"].min()),
+    }
+    with atomic_output(out) as tmp:
+        table.to_csv(tmp, index=False, float_format="%.6g")
+    write_json(summary, out.with_suffix(".json"))
+    print(f"{plan.method}: {plan.finish_time_s:.1f} s in {plan.wall_time_s:.1f} s of optimisation")
+
+
 def _add_model_args(p):
     p.add_argument("--course", required=True, help="course Parquet (results/courses/NAME.parquet)")
     p.add_argument("--rider", required=True, help="fitted rider JSON (results/riders/NAME.json)")
@@ -185,6 +225,20 @@ def build_parser():
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--trace", help="write the full trace (time, distance, speed, power, energy) CSV")
     s.set_defaults(func=_simulate)
+
+    o = sub.add_parser("optimize", help="optimise the power per segment")
+    _add_model_args(o)
+    o.add_argument("--method", choices=["tree", "best"], default="best",
+                   help="tree: the paper's tree search; best: DP over the levels, then continuous refinement")
+    o.add_argument("--levels", help="comma-separated power levels [W] (default: from the fractions of CP)")
+    o.add_argument("--level-count", type=int, default=10)
+    o.add_argument("--low-cp-fraction", type=float, default=0.8)
+    o.add_argument("--high-cp-fraction", type=float, default=1.35)
+    o.add_argument("--n", type=int, default=1000, help="tree search: random completions per level")
+    o.add_argument("--k", type=int, default=10, help="tree search: score = k-th best completion")
+    o.add_argument("--seed", type=int, default=0)
+    o.add_argument("-o", "--output", required=True, help="plan CSV; its JSON summary is written beside it")
+    o.set_defaults(func=_optimize)
     return p
 
 

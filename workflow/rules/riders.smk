@@ -3,8 +3,8 @@
 
 rule fit_rider:
     input:
-        mmp=config["riders_dir"] + "/{rider}.mmp.csv",
-        card=config["riders_dir"] + "/{rider}.yaml",
+        mmp=rider_curve,
+        card=rider_card,
     output:
         "results/riders/{rider}.json",
     conda:

@@ -1,0 +1,230 @@
+"""Optimisers: the power per segment that reaches the line fastest.
+
+``tree_search``: the paper's Tree Exploration with Monte-Carlo Evaluation.
+``dynamic_programming`` + ``refine``: the better optimiser. Labels (time, energy,
+speed) at each segment boundary are extended by every power level, dominated
+labels are dropped (one that is no earlier, with no more energy and no more
+speed, cannot lead anywhere better), and the fastest label at the line is the
+plan. Its powers are then refined continuously by moving watts between pairs of
+segments while the finishing time drops.
+
+Every finishing time reported is the simulator's time for the plan returned.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .simulate import RaceModel, RaceState
+
+
+@dataclass
+class Plan:
+    power_w: np.ndarray  # (segments,)
+    finish_time_s: float
+    method: str
+    wall_time_s: float
+    settings: dict = field(default_factory=dict)
+    history: list = field(default_factory=list)
+
+
+def power_levels(cp_w, count=10, low_cp_fraction=0.8, high_cp_fraction=1.35):
+    """Evenly spaced discrete power levels between two fractions of CP [W]."""
+    return np.linspace(low_cp_fraction * cp_w, high_cp_fraction * cp_w, count)
+
+
+def _finish(model: RaceModel, powers) -> float:
+    return float(model.simulate(np.asarray(powers, float)[None, :]).finish_time_s[0])
+
+
+# ---------------------------------------------------------------- tree search
+
+
+def tree_search(model: RaceModel, levels, n=1000, k=10, rng=None) -> Plan:
+    """The paper's tree search: fix segments one by one by Monte-Carlo look-ahead.
+
+    For segment i, each level is tried with the prefix fixed; n random completions
+    (levels drawn uniformly for segments i+1..) are raced from the state after it,
+    and the level whose k-th best finishing time is lowest is kept. The prefix is
+    raced once per segment, not once per completion, and the level's own segment
+    once per level.
+    """
+    t0 = time.perf_counter()
+    rng = rng or np.random.default_rng(0)
+    levels = np.asarray(levels, float)
+    n_lv, n_seg = levels.size, model.n_segments
+    k = min(k, n)
+    chosen = np.empty(n_seg)
+    state = model.initial_state(1)
+    history = []
+    for i in range(n_seg):
+        trial = RaceState(*(np.repeat(a, n_lv) for a in state._arrays()))
+        model.advance(trial, levels[:, None], i, i + 1)
+        if i + 1 < n_seg:
+            rest = levels[rng.integers(0, n_lv, size=(n_lv * n, n_seg - i - 1))]
+            batch = trial.take(np.repeat(np.arange(n_lv), n))
+            model.advance(batch, rest, i + 1, n_seg)
+            finish = model.result(batch).finish_time_s.reshape(n_lv, n)
+        else:
+            finish = model.result(trial).finish_time_s[:, None]
+        score = np.partition(finish, min(k, finish.shape[1]) - 1, axis=1)[:, min(k, finish.shape[1]) - 1]
+        best = int(np.argmin(score))
+        chosen[i] = levels[best]
+        history.append({"segment": i, "scores_s": score.tolist()})
+        state = trial.take(np.array([best]))
+    return Plan(chosen, _finish(model, chosen), "tree", time.perf_counter() - t0,
+                {"n": n, "k": k, "levels_w": levels.tolist()}, history)
+
+
+# -------------------------------------------------------- dynamic programming
+
+
+def _pareto(t, e, v):
+    """Indices of labels not dominated in (lower t, higher e, higher v)."""
+    order = np.lexsort((-v, -e, t))
+    t, e, v = t[order], e[order], v[order]
+    keep = np.ones(order.size, bool)
+    # Dominated if an earlier-or-equal label has at least its energy and speed. Chunked O(N²).
+    for start in range(0, order.size, 512):
+        stop = min(order.size, start + 512)
+        ee, vv = e[start:stop, None], v[start:stop, None]
+        dom = (e[None, :stop] >= ee) & (v[None, :stop] >= vv) & (np.arange(stop)[None, :] < np.arange(start, stop)[:, None])
+        keep[start:stop] = ~dom.any(axis=1)
+    return order[keep]
+
+
+def dynamic_programming(model: RaceModel, levels, max_labels=3000, energy_bins=600) -> Plan:
+    """Exact DP over discrete levels (up to the label cap); see the module docstring.
+
+    When more than ``max_labels`` labels survive at a boundary, the earliest in each
+    of ``energy_bins`` energy bins is kept (the only approximation, needed on long
+    courses; it never binds on the small problems of the tests).
+    """
+    t0 = time.perf_counter()
+    levels = np.asarray(levels, float)
+    n_lv = levels.size
+    state = model.initial_state(1)
+    paths = np.empty((1, 0), dtype=np.int64)
+    capped = 0
+    for i in range(model.n_segments):
+        m = state.v.size
+        trial = state.take(np.repeat(np.arange(m), n_lv))
+        model.advance(trial, np.tile(levels, m)[:, None], i, i + 1)
+        paths = np.hstack([np.repeat(paths, n_lv, axis=0), np.tile(np.arange(n_lv), m)[:, None]])
+        t = np.where(trial.v_min <= model.params.stall_speed_mps, np.inf, trial.t)
+        alive = np.flatnonzero(np.isfinite(t))
+        keep = alive[_pareto(t[alive], trial.e[alive], trial.v[alive])]
+        if keep.size > max_labels:
+            capped += 1
+            bins = np.minimum((trial.e[keep] * energy_bins).astype(int), energy_bins - 1)
+            order = np.lexsort((t[keep], bins))
+            first = np.concatenate([[True], bins[order][1:] != bins[order][:-1]])
+            keep = keep[order[first]]
+            if keep.size > max_labels:
+                keep = keep[np.argsort(t[keep])[:max_labels]]
+        state, paths = trial.take(keep), paths[keep]
+    best = int(np.argmin(state.t))
+    plan = levels[paths[best]]
+    return Plan(plan, _finish(model, plan), "dp", time.perf_counter() - t0,
+                {"levels_w": levels.tolist(), "max_labels": max_labels, "energy_bins": energy_bins,
+                 "boundaries_capped": capped})
+
+
+def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), max_rounds=400,
+           bounds_w=None) -> Plan:
+    """Continuous refinement: move watts between pairs of segments while time drops.
+
+    Each round races, in one batch, every move of +δ on one segment and −δ on another,
+    and every single ±δ, and takes the best if it is faster; δ halves when none is.
+    """
+    t0 = time.perf_counter()
+    p = plan.power_w.astype(float).copy()
+    best = plan.finish_time_s
+    s = p.size
+    lo, hi = bounds_w if bounds_w is not None else (0.3 * model.cp_w, float(model.rider["pmax_w"]))
+    ii, jj = np.meshgrid(np.arange(s), np.arange(s), indexing="ij")
+    off = ii != jj
+    ii, jj = ii[off], jj[off]
+    rounds = 0
+    for step in steps_w:
+        while rounds < max_rounds:
+            rounds += 1
+            cand = np.repeat(p[None, :], ii.size + 2 * s, axis=0)
+            cand[np.arange(ii.size), ii] += step
+            cand[np.arange(ii.size), jj] -= step
+            cand[ii.size + np.arange(s), np.arange(s)] += step
+            cand[ii.size + s + np.arange(s), np.arange(s)] -= step
+            cand = np.clip(cand, lo, hi)
+            t = model.simulate(cand).finish_time_s
+            j = int(np.argmin(t))
+            if not t[j] < best - 1e-9:
+                break
+            best, p = float(t[j]), cand[j]
+    final = _finish(model, p)
+    return Plan(p, final, plan.method + "+refine", plan.wall_time_s + time.perf_counter() - t0,
+                {**plan.settings, "refine_rounds": rounds, "refine_steps_w": list(steps_w)}, plan.history)
+
+
+def best_plan(model: RaceModel, levels, **dp_kwargs) -> Plan:
+    """The better optimiser: DP over the levels, then continuous refinement."""
+    plan = refine(model, dynamic_programming(model, levels, **dp_kwargs))
+    plan.method = "best (dp+refine)"
+    return plan
+
+
+def brute_force(model: RaceModel, levels) -> Plan:
+    """Every combination of levels (levels ** segments races): for small problems only."""
+    t0 = time.perf_counter()
+    levels = np.asarray(levels, float)
+    grids = np.meshgrid(*[levels] * model.n_segments, indexing="ij")
+    combos = np.stack([g.ravel() for g in grids], axis=1)
+    t = model.simulate(combos).finish_time_s
+    j = int(np.argmin(t))
+    return Plan(combos[j], float(t[j]), "brute force", time.perf_counter() - t0, {"combinations": len(combos)})
+
+
+def optimise(model: RaceModel, method="best", levels=None, n=1000, k=10, seed=0) -> Plan:
+    """Run one of the optimisers with the settings of the config / command line."""
+    levels = power_levels(model.cp_w) if levels is None else np.asarray(levels, float)
+    if method == "tree":
+        plan = tree_search(model, levels, n=n, k=k, rng=np.random.default_rng(seed))
+    elif method == "best":
+        plan = best_plan(model, levels)
+    else:
+        raise ValueError(f"unknown method {method!r} (tree or best)")
+    plan.settings["seed"] = seed
+    return held_to_cp_when_empty(model, plan)
+
+
+def held_to_cp_when_empty(model: RaceModel, plan: Plan) -> Plan:
+    """Write CP, not the planned power, on segments the rider starts with nothing left.
+
+    An exhausted rider can hold no more than CP, so a higher planned power there is
+    not ridden; the race is the same to the bit, and the plan on the top tube says
+    what the rider can actually do.
+    """
+    trace = model.trace(plan.power_w)
+    start_energy = np.concatenate([[1.0], trace.groupby("segment_id")["energy"].last().to_numpy()[:-1]])
+    p = np.where(start_energy <= 0.0, np.minimum(plan.power_w, model.cp_w), plan.power_w)
+    t = _finish(model, p)
+    if t != plan.finish_time_s:
+        raise AssertionError(f"holding exhausted segments to CP changed the race ({t} != {plan.finish_time_s})")
+    plan.power_w = p
+    return plan
+
+
+def plan_table(model: RaceModel, plan: Plan):
+    """The plan as the rider rides it: power, split and energy at every segment end."""
+    trace = model.trace(plan.power_w)
+    last = trace.groupby("segment_id").tail(1)
+    seg = model.segments
+    import pandas as pd
+
+    return pd.DataFrame({
+        "segment_id": seg["segment_id"].astype(int).to_numpy(),
+        "start_m": seg["start_m"].to_numpy(float), "end_m": seg["end_m"].to_numpy(float),
+        "power_w": np.round(plan.power_w, 1),
+        "split_time_s": last["time_s"].to_numpy(), "energy_end": last["energy"].to_numpy()})

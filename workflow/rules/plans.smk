@@ -1,0 +1,26 @@
+# Plan stage: (course, rider, weather) -> optimised power per segment, splits and energy.
+
+
+rule plan:
+    input:
+        course="results/courses/{course}.parquet",
+        segments="results/courses/{course}.segments.csv",
+        rider="results/riders/{rider}.json",
+        card=rider_card,
+    output:
+        plan="results/plans/{rider}/{course}/{weather}.csv",
+        summary="results/plans/{rider}/{course}/{weather}.json",
+    params:
+        model=lambda wc: model_param_args(wc.weather),
+        optimizer=optimizer_args(),
+    threads: 2
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/plan/{rider}/{course}/{weather}.log",
+    benchmark:
+        "results/benchmarks/plan/{rider}/{course}/{weather}.tsv"
+    shell:
+        "NUMBA_NUM_THREADS={threads} ttpace optimize --course {input.course} --segments {input.segments}"
+        " --rider {input.rider} --rider-card {input.card} {params.model} {params.optimizer}"
+        " -o {output.plan} > {log} 2>&1"
