@@ -85,6 +85,25 @@ def bench_simulator(shared, rows):
                  f"peak RSS {after:.0f} MiB", f"{after - before:.0f} MiB above the loaded model"))
 
 
+def bench_optimizer(shared, rows):
+    from ttpace.optimize import optimise, power_levels
+
+    model, rider, f = race_model(shared)
+    levels = power_levels(rider["cp_w"], 10)
+    model.simulate(np.full((1, model.n_segments), rider["cp_w"]))
+    where = f"{f.name}, {model.n_segments} segments, 10 levels, calm"
+    results = {}
+    for n in (1000, 3000):
+        plan = optimise(model, "tree", levels, n=n, k=10, seed=2229048)
+        results[n] = plan.finish_time_s
+        rows.append((f"tree search n = {n}", where, f"{plan.wall_time_s:.2f} s",
+                     f"finish {plan.finish_time_s:.1f} s" + ("; target < 10 s" if n == 1000 else "")))
+    plan = optimise(model, "best", levels)
+    rows.append(("best (DP + refinement)", where, f"{plan.wall_time_s:.2f} s",
+                 f"finish {plan.finish_time_s:.1f} s, {results[3000] - plan.finish_time_s:.1f} s faster than "
+                 "the tree search at n = 3000; target < 30 s"))
+
+
 def memory_child(shared):
     """Run in a fresh process so that its peak RSS is the simulation's alone."""
     model, rider, _ = race_model(shared, wind_speed_mps=5.0, wind_from_deg=200.0)

@@ -137,7 +137,6 @@ def _optimize(args):
     from .rider import write_json
     from .simulate import default_segments_path, load_model
 
-    model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
     if args.levels:
         try:
             levels = [float(x) for x in args.levels.split(",")]
@@ -145,9 +144,9 @@ def _optimize(args):
             raise InputError("--levels", args.levels, "expected comma-separated watts, e.g. 350,400,450") from None
         if len(levels) < 2 or min(levels) <= 0:
             raise InputError("--levels", args.levels, "need at least two positive levels")
-    else:
+    model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
+    if not args.levels:
         levels = power_levels(model.cp_w, args.level_count, args.low_cp_fraction, args.high_cp_fraction)
-    # Plans are reproduced exactly only with the optimised powers, so round before the final race.
     plan = optimise(model, args.method, levels, n=args.n, k=args.k, seed=args.seed)
     table = plan_table(model, plan)
     plan.finish_time_s = float(table["split_time_s"].iloc[-1])
