@@ -14,6 +14,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/courses.smk"
 include: "workflow/rules/riders.smk"
 include: "workflow/rules/plans.smk"
+include: "workflow/rules/studies.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

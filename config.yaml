@@ -44,3 +44,9 @@ studies:
     course: tokyo2020-men-itt
     fallback_course: demo-hilly-loop
     n: [100, 300, 1000, 3000]
+
+report:
+  race_plan_weather: calm
+
+# Real courses and race results for validation; $TTPACE_SHARED_DATA overrides.
+shared_data: ../shared/data

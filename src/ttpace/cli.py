@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 import logging
 import sys
 from pathlib import Path
@@ -63,8 +64,8 @@ def _riders_report(args):
     import pandas as pd
 
     from . import plots
-    from .errors import atomic_output
     from .rider import read_fitted
+    from .tables import write_csv_md
 
     fits = {Path(f).stem: read_fitted(f) for f in args.fits}
     plots.save(plots.power_duration(fits), Path(args.figure))
@@ -80,13 +81,7 @@ def _riders_report(args):
     table = pd.DataFrame(rows)
     cols = ["rider", "model", "cp_w", "cp_w_stderr", "w_prime_j", "w_prime_j_stderr", "pmax_w",
             "pmax_w_stderr", "a_w", "rmse_w", "n_points", "fixed", "poorly_determined", "note"]
-    table = table.reindex(columns=cols)
-    stem = Path(args.table)
-    with atomic_output(stem.with_suffix(".csv")) as tmp:
-        table.to_csv(tmp, index=False, float_format="%.4g")
-    with atomic_output(stem.with_suffix(".md")) as tmp:
-        tmp.write_text(table.astype(object).where(table.notna(), "").to_markdown(index=False, floatfmt=".4g")
-                       + "\n")
+    write_csv_md(table.reindex(columns=cols), args.table)
 
 
 def _model_params(args, base=None):
@@ -136,6 +131,7 @@ def _optimize(args):
     from .optimize import optimise, plan_table, power_levels
     from .rider import write_json
     from .simulate import default_segments_path, load_model
+    from .tables import write_parquet
 
     if args.levels:
         try:
@@ -163,8 +159,224 @@ def _optimize(args):
     }
     with atomic_output(out) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")
+    write_parquet(model.trace(plan.power_w), out.with_suffix(".trace.parquet"), summary)
     write_json(summary, out.with_suffix(".json"))
     print(f"{plan.method}: {plan.finish_time_s:.1f} s in {plan.wall_time_s:.1f} s of optimisation")
+
+
+def _read_plan(path):
+    import pandas as pd
+
+    path = Path(path)
+    summary_path = path.with_suffix(".json")
+    try:
+        return pd.read_csv(path), json.loads(summary_path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(path, "", f"not a plan with its JSON summary beside it ({exc})") from None
+
+
+def _study(args):
+    import numpy as np
+
+    from . import physics as ph
+    from . import plots, studies
+    from .errors import atomic_output
+    from .rider import write_json
+    from .simulate import load_model
+    from .tables import write_parquet
+
+    plans = {}
+    base = None
+    for f in args.plans:
+        table, summary = _read_plan(f)
+        label = Path(f).stem
+        plans[label] = (table["power_w"].to_numpy(float), ph.ModelParams(**summary["params"]))
+    calm_labels = [k for k, (_, p) in plans.items() if p.wind_speed_mps == 0 and not p.rain]
+    if not calm_labels:
+        raise InputError(args.plans[0], "", "the study needs a plan for calm, dry weather among --plans")
+    base = studies.calm(plans[calm_labels[0]][1])
+    calm_power = plans[calm_labels[0]][0]
+    model = load_model(args.course, args.rider, args.rider_card, args.segments, base)
+    seeds = np.random.SeedSequence(args.seed).spawn(2)
+    outdir, figs = Path(args.outdir), Path(args.figures)
+    meta = {"course": args.course, "rider": args.rider, "plans": args.plans, "seed": args.seed}
+    summary = {"name": args.name, "calm_plan": calm_labels[0], "seed": args.seed}
+    calm_times = {k: float(model.simulate(p[None]).finish_time_s[0]) for k, (p, _) in plans.items()}
+    summary["calm_times_s"] = calm_times
+    import pandas as pd
+
+    if model.has_headings:
+        wind_labels = [k for k, (_, p) in plans.items() if not p.rain]
+        grid = pd.concat([studies.wind_grid(model, plans[k][0], args.speeds, args.directions).assign(plan=k)
+                          for k in wind_labels], ignore_index=True)
+        write_parquet(grid, outdir / "wind-grid.parquet", {**meta, "speeds_mps": args.speeds,
+                                                            "directions": args.directions})
+        plots.save(plots.wind_heatmaps(grid, calm_times, args.name), figs / f"wind-grid-{args.name}")
+        rand = pd.concat([studies.random_winds(model, plans[k][0], args.random_winds,
+                                               np.random.default_rng(seeds[0])).assign(plan=k)
+                          for k in wind_labels], ignore_index=True)
+        write_parquet(rand, outdir / "random-winds.parquet", {**meta, "n": args.random_winds})
+        plots.save(plots.distributions({k: g["finish_time_s"] for k, g in rand.groupby("plan", sort=False)},
+                                       "finishing time [s]", f"{args.name}: {args.random_winds:,} random winds"),
+                   figs / f"random-winds-{args.name}")
+        summary["random_winds"] = {k: {"median_s": float(g["finish_time_s"].median()),
+                                       "p5_s": float(g["finish_time_s"].quantile(0.05)),
+                                       "p95_s": float(g["finish_time_s"].quantile(0.95))}
+                                   for k, g in rand.groupby("plan", sort=False)}
+    else:
+        why = "not studied: the course has no headings (an elevation profile without coordinates)"
+        summary["wind"] = why
+        empty = pd.DataFrame({"plan": pd.Series(dtype=str), "wind_speed_mps": pd.Series(dtype=float),
+                              "wind_from_deg": pd.Series(dtype=float), "finish_time_s": pd.Series(dtype=float)})
+        for stem in ("wind-grid", "random-winds"):
+            write_parquet(empty, outdir / f"{stem}.parquet", {**meta, "note": why})
+            plots.save(plots.note(why, args.name), figs / f"{stem}-{args.name}")
+    rain_labels = [k for k, (_, p) in plans.items() if p.rain and p.wind_speed_mps == 0]
+    if rain_labels:
+        rain = studies.rain_table(lambda wet: load_model(args.course, args.rider, args.rider_card, args.segments,
+                                                         replace(base, rain=wet)),
+                                  {False: calm_power, True: plans[rain_labels[0]][0]})
+    else:
+        rain = pd.DataFrame(columns=["planned_for", "raced_in", "finish_time_s"])
+    with atomic_output(outdir / "rain.csv") as tmp:
+        rain.to_csv(tmp, index=False)
+    summary["rain"] = rain.to_dict(orient="records")
+    stretch = args.stretch or studies.longest_climb(model.segments)
+    miss = studies.missed_targets(model, calm_power, args.missed, args.sd_fraction,
+                                  np.random.default_rng(seeds[1]), stretch)
+    write_parquet(miss, outdir / "missed-targets.parquet", {**meta, "n": args.missed,
+                                                             "sd_fraction": args.sd_fraction, "stretch_m": stretch})
+    plots.save(plots.distributions({"finish": miss["finish_time_s"]}, "finishing time [s]",
+                                   f"{args.name}: {args.missed:,} races missing each target by "
+                                   f"N(0, {args.sd_fraction:g} P)", {"finish": calm_times[calm_labels[0]]}),
+               figs / f"missed-targets-{args.name}")
+    first, last = studies.stretch_segments(model.segments, stretch)
+    summary["missed_targets"] = {
+        "n": args.missed, "sd_fraction": args.sd_fraction, "planned_s": calm_times[calm_labels[0]],
+        "median_s": float(miss["finish_time_s"].median()), "sd_s": float(miss["finish_time_s"].std()),
+        "p5_s": float(miss["finish_time_s"].quantile(0.05)), "p95_s": float(miss["finish_time_s"].quantile(0.95)),
+        "stretch_m": [float(model.segments["start_m"].iloc[first]), float(model.segments["end_m"].iloc[last])],
+        "stretch_median_s": float(miss["stretch_time_s"].median()),
+        "stretch_p5_s": float(miss["stretch_time_s"].quantile(0.05)),
+        "stretch_p95_s": float(miss["stretch_time_s"].quantile(0.95)),
+        "exhausted_fraction": float(miss["exhausted"].mean())}
+    write_json(summary, outdir / "summary.json")
+
+
+def _strategies(args):
+    import pandas as pd
+
+    from . import plots
+    from .course import read_course
+
+    course, _ = read_course(args.course)
+    plans, traces = {}, {}
+    for f in args.plans:
+        rider = Path(f).parent.parent.name
+        plans[rider], _ = _read_plan(f)
+        traces[rider] = pd.read_parquet(Path(f).with_suffix(".trace.parquet"))
+    plots.save(plots.strategies(course, plans, traces, args.name, args.weather), Path(args.figure))
+
+
+def _convergence(args):
+    from . import plots, studies
+    from .optimize import power_levels
+    from .simulate import load_model
+    from .tables import write_csv_md, write_parquet
+
+    model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
+    levels = power_levels(model.cp_w, args.level_count, args.low_cp_fraction, args.high_cp_fraction)
+    df = studies.convergence(model, levels, [int(x) for x in args.ns.split(",")], args.k, args.seed)
+    write_parquet(df, Path(args.output), {"course": args.course, "rider": args.rider, "seed": args.seed,
+                                          "levels_w": levels.tolist(), "k": args.k})
+    write_csv_md(df, Path(args.table))
+    plots.save(plots.convergence(df, args.name), Path(args.figure))
+
+
+def _race_plan(args):
+    from . import plots
+    from .course import read_course
+    from .report import race_plan_page
+    from .rider import read_card
+
+    course, _ = read_course(args.course)
+    plan, summary = _read_plan(args.plan)
+    segs = __import__("pandas").read_csv(args.segments) if args.segments else None
+    if segs is not None and "elevation_end_m" in segs:
+        plan = plan.merge(segs[["segment_id", "elevation_start_m", "elevation_end_m"]], on="segment_id")
+    study = json.loads(Path(args.study).read_text()) if args.study else None
+    name = read_card(args.rider_card).name if args.rider_card else args.rider_name
+    p = summary["params"]
+    spec = {"wind_speed_mps": p["wind_speed_mps"], "wind_from_deg": p["wind_from_deg"], "rain": p["rain"]}
+    fig = race_plan_page(course, plan, summary, study, name, args.course_name, args.weather, spec)
+    plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan})
+
+
+def _validate(args):
+    import os
+
+    import pandas as pd
+
+    from . import plots
+    from .report import shared_data_dir, validate, validation_figure
+    from .tables import write_csv_md
+
+    shared = shared_data_dir(args.shared)
+    if not (shared / "results" / "race-results.csv").exists():
+        if os.environ.get("CI") == "true":
+            raise InputError(shared, "", "CI=true but the shared reference data is absent")
+        why = f"reference data absent at {shared}: validation not run (set TTPACE_SHARED_DATA)"
+        print(why)
+        write_csv_md(pd.DataFrame({"note": [why]}), Path(args.table))
+        plots.save(plots.note(why, "validation"), Path(args.figure))
+        return
+    df = validate(shared, Path(args.fits), Path(args.riders_dir))
+    write_csv_md(df, Path(args.table))
+    plots.save(validation_figure(df), Path(args.figure))
+    print(df.to_string(index=False))
+
+
+def _studies_tables(args):
+    import pandas as pd
+
+    from .tables import write_csv_md
+
+    rain, miss, winds = [], [], []
+    for f in args.summaries:
+        rider, course = Path(f).parent.parent.name, Path(f).parent.name
+        s = json.loads(Path(f).read_text())
+        for r in s.get("rain", []):
+            rain.append({"rider": rider, "course": course, **r})
+        m = s["missed_targets"]
+        miss.append({"rider": rider, "course": course, "planned_s": m["planned_s"], "median_s": m["median_s"],
+                     "sd_s": m["sd_s"], "p5_s": m["p5_s"], "p95_s": m["p95_s"],
+                     "stretch_km": f"{m['stretch_m'][0] / 1000:.2f}-{m['stretch_m'][1] / 1000:.2f}",
+                     "stretch_median_s": m["stretch_median_s"], "stretch_p5_s": m["stretch_p5_s"],
+                     "stretch_p95_s": m["stretch_p95_s"], "exhausted_fraction": m["exhausted_fraction"]})
+        for plan, w in s.get("random_winds", {}).items():
+            winds.append({"rider": rider, "course": course, "plan": plan,
+                          "calm_s": s["calm_times_s"][plan], **w})
+    out = Path(args.outdir)
+    rain_df = pd.DataFrame(rain, columns=["rider", "course", "planned_for", "raced_in", "finish_time_s"])
+    if not rain_df.empty:
+        rain_df = rain_df.pivot_table(index=["rider", "course", "planned_for"], columns="raced_in",
+                                      values="finish_time_s").reset_index()
+        rain_df.columns = [c if c not in ("dry", "rain") else f"raced_{c}_s" for c in rain_df.columns]
+    write_csv_md(rain_df, out / "rain")
+    write_csv_md(pd.DataFrame(miss), out / "missed-targets")
+    write_csv_md(pd.DataFrame(winds, columns=["rider", "course", "plan", "calm_s", "median_s", "p5_s", "p95_s"]),
+                 out / "random-winds")
+
+
+def _report_index(args):
+    from .errors import atomic_output
+    from .report import index_page
+
+    md, page = index_page(Path(args.report_dir), [Path(t) for t in args.tables])
+    with atomic_output(Path(args.report_dir) / "index.md") as tmp:
+        tmp.write_text(md)
+    with atomic_output(Path(args.report_dir) / "index.html") as tmp:
+        tmp.write_text(page)
 
 
 def _add_model_args(p):
@@ -238,6 +450,76 @@ def build_parser():
     o.add_argument("--seed", type=int, default=0)
     o.add_argument("-o", "--output", required=True, help="plan CSV; its JSON summary is written beside it")
     o.set_defaults(func=_optimize)
+
+    st = sub.add_parser("study", help="wind, rain and missed-target studies of one rider's plans on one course")
+    st.add_argument("--course", required=True)
+    st.add_argument("--segments")
+    st.add_argument("--rider", required=True)
+    st.add_argument("--rider-card")
+    st.add_argument("--plans", nargs="+", required=True, help="plan CSVs (with their JSON); one must be calm")
+    st.add_argument("--speeds", type=lambda s: [float(x) for x in s.split(",")], default=[0, 2.5, 5, 7.5, 10])
+    st.add_argument("--directions", type=int, default=16)
+    st.add_argument("--random-winds", type=int, default=10000)
+    st.add_argument("--missed", type=int, default=1000)
+    st.add_argument("--sd-fraction", type=float, default=0.02)
+    st.add_argument("--stretch", type=lambda s: [float(x) for x in s.split(",")], help="START_M,END_M")
+    st.add_argument("--seed", type=int, default=0)
+    st.add_argument("--name", required=True, help="RIDER-COURSE, for figure names")
+    st.add_argument("--outdir", required=True)
+    st.add_argument("--figures", required=True)
+    st.set_defaults(func=_study)
+
+    sg = sub.add_parser("plot-strategies", help="every rider's plan on one course, over its profile")
+    sg.add_argument("--course", required=True)
+    sg.add_argument("--plans", nargs="+", required=True, help="results/plans/RIDER/COURSE/WEATHER.csv")
+    sg.add_argument("--name", required=True)
+    sg.add_argument("--weather", required=True)
+    sg.add_argument("--figure", required=True, help="path without extension")
+    sg.set_defaults(func=_strategies)
+
+    cv = sub.add_parser("convergence", help="tree search at several n against the better optimiser")
+    _add_model_args(cv)
+    cv.add_argument("--ns", default="100,300,1000,3000")
+    cv.add_argument("--k", type=int, default=10)
+    cv.add_argument("--seed", type=int, default=0)
+    cv.add_argument("--level-count", type=int, default=10)
+    cv.add_argument("--low-cp-fraction", type=float, default=0.8)
+    cv.add_argument("--high-cp-fraction", type=float, default=1.35)
+    cv.add_argument("--name", required=True)
+    cv.add_argument("-o", "--output", required=True)
+    cv.add_argument("--table", required=True)
+    cv.add_argument("--figure", required=True)
+    cv.set_defaults(func=_convergence)
+
+    rp = sub.add_parser("race-plan", help="one-page race plan (PNG and PDF) for the top tube")
+    rp.add_argument("--course", required=True)
+    rp.add_argument("--segments")
+    rp.add_argument("--plan", required=True)
+    rp.add_argument("--study", help="study summary.json (range under missed targets)")
+    rp.add_argument("--rider-card")
+    rp.add_argument("--rider-name", default="rider")
+    rp.add_argument("--course-name", required=True)
+    rp.add_argument("--weather", required=True)
+    rp.add_argument("-o", "--output", required=True, help="path without extension")
+    rp.set_defaults(func=_race_plan)
+
+    va = sub.add_parser("validate", help="predicted against real finishing times (needs ../shared/data)")
+    va.add_argument("--shared", help="reference data folder (default: $TTPACE_SHARED_DATA or ../shared/data)")
+    va.add_argument("--fits", required=True, help="folder of fitted riders")
+    va.add_argument("--riders-dir", required=True, help="folder of rider cards")
+    va.add_argument("--table", required=True)
+    va.add_argument("--figure", required=True)
+    va.set_defaults(func=_validate)
+
+    stt = sub.add_parser("studies-tables", help="summary tables of all studies")
+    stt.add_argument("summaries", nargs="+")
+    stt.add_argument("--outdir", required=True)
+    stt.set_defaults(func=_studies_tables)
+
+    ri = sub.add_parser("report-index", help="index page of the report")
+    ri.add_argument("--report-dir", required=True)
+    ri.add_argument("--tables", nargs="*", default=[])
+    ri.set_defaults(func=_report_index)
     return p
 
 

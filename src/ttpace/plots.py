@@ -90,3 +90,100 @@ def power_duration(riders: dict):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def _hms(seconds):
+    seconds = float(seconds)
+    return f"{int(seconds // 3600)}:{int(seconds % 3600 // 60):02d}:{seconds % 60:04.1f}" if seconds >= 3600 \
+        else f"{int(seconds // 60)}:{seconds % 60:04.1f}"
+
+
+def strategies(course, plans: dict, traces: dict, name, weather):
+    """Power by segment over the elevation profile, and the energy trace, for each rider."""
+    fig, (ax, axe) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=[3, 1.4])
+    km = course["distance_m"] / 1000
+    ax.fill_between(km, course["elevation_m"], course["elevation_m"].min() - 5, color="0.88")
+    ax.plot(km, course["elevation_m"], color="0.5", lw=0.8)
+    ax.set_ylabel("elevation [m]")
+    axp = ax.twinx()
+    for i, (rider, plan) in enumerate(plans.items()):
+        x = np.column_stack([plan["start_m"], plan["end_m"]]).ravel() / 1000
+        y = np.repeat(plan["power_w"].to_numpy(), 2)
+        t = plan["split_time_s"].iloc[-1]
+        axp.plot(x, y, color=f"C{i}", lw=1.8, label=f"{rider}: {_hms(t)}")
+        tr = traces[rider]
+        axe.plot(tr["distance_m"] / 1000, tr["energy"], color=f"C{i}", lw=1.2)
+    axp.set_ylabel("planned power [W]")
+    axp.legend(loc="upper right", fontsize=8, title="finishing time")
+    axe.set(xlabel="distance [km]", ylabel="energy E", ylim=(-0.03, 1.03))
+    axe.grid(alpha=0.3)
+    ax.set_title(f"{name}, {weather}: optimised power per segment and the energy it leaves")
+    return fig
+
+
+def wind_heatmaps(grid, calm_times: dict, name):
+    """Finishing time against wind speed and direction, one polar panel per plan (the paper's heat maps)."""
+    plans = list(dict.fromkeys(grid["plan"]))
+    fig, axes = plt.subplots(1, len(plans), figsize=(4.6 * len(plans), 4.4), subplot_kw={"projection": "polar"},
+                             squeeze=False)
+    vmax = max(float(np.nanmax(np.abs(grid["finish_time_s"] - grid["plan"].map(calm_times)))), 1.0)
+    for ax, plan in zip(axes[0], plans):
+        g = grid[grid["plan"] == plan]
+        speeds = np.unique(g["wind_speed_mps"])
+        dirs = np.unique(g["wind_from_deg"])
+        z = (g.pivot(index="wind_speed_mps", columns="wind_from_deg", values="finish_time_s").to_numpy()
+             - calm_times[plan])
+        step = 360.0 / dirs.size
+        theta = np.radians(np.append(dirs - step / 2, dirs[-1] + step / 2))
+        ds = np.diff(speeds).min() if speeds.size > 1 else 1.0
+        r = np.append(speeds - ds / 2, speeds[-1] + ds / 2).clip(0)
+        mesh = ax.pcolormesh(theta, r, z, cmap="RdBu_r", vmin=-vmax, vmax=vmax, shading="flat")
+        ax.set_theta_zero_location("N")
+        ax.set_theta_direction(-1)
+        ax.set_title(f"plan for {plan}", fontsize=9)
+    fig.subplots_adjust(wspace=0.45)
+    fig.colorbar(mesh, ax=axes[0].tolist(), label="finishing time - calm time [s]", shrink=0.8)
+    fig.suptitle(f"{name}: a plan raced in other winds (angle: where the wind blows from; radius: m/s)",
+                 fontsize=10)
+    return fig
+
+
+def distributions(samples: dict, xlabel, title, reference: dict | None = None):
+    """Histograms of finishing times (or any sample) per label."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i, (label, x) in enumerate(samples.items()):
+        x = np.asarray(x)
+        x = x[np.isfinite(x)]
+        ax.hist(x, bins=60, alpha=0.55, color=f"C{i}",
+                label=f"{label}: median {np.median(x):.1f}, 5-95 % {np.percentile(x, 5):.1f} to "
+                      f"{np.percentile(x, 95):.1f}")
+        if reference and label in reference:
+            ax.axvline(reference[label], color=f"C{i}", ls="--", lw=1)
+    ax.set(xlabel=xlabel, ylabel="races", title=title)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def convergence(df, name):
+    fig, ax = plt.subplots(figsize=(7, 4))
+    tree = df[df["method"] == "tree"].groupby("n").agg(t=("finish_time_s", "mean"), w=("wall_time_s", "mean"))
+    best = df[df["method"] == "best"].iloc[0]
+    ax.semilogx(tree.index, tree["t"], "o-", label="tree search (paper)")
+    ax.axhline(best["finish_time_s"], color="C1", ls="--",
+               label=f"DP + refinement: {best['finish_time_s']:.1f} s in {best['wall_time_s']:.1f} s")
+    for n, row in tree.iterrows():
+        ax.annotate(f"{row['w']:.1f} s", (n, row["t"]), textcoords="offset points", xytext=(4, 6), fontsize=8)
+    ax.set(xlabel="completions per level, n", ylabel="finishing time [s]",
+           title=f"{name}: tree search convergence (labels: wall time)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    return fig
+
+
+def note(text, title=""):
+    """A figure that only says why there is nothing to draw (e.g. wind on a profile-only course)."""
+    fig, ax = plt.subplots(figsize=(6, 2))
+    ax.axis("off")
+    ax.text(0.5, 0.5, text, ha="center", va="center", wrap=True)
+    ax.set_title(title)
+    return fig

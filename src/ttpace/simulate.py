@@ -66,10 +66,15 @@ def _step(v, e, p, rc, rl, cp, k, w, f_gr, inv_m, eta, h, cap, v_stall):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _cell(lv, lt, le, lemin, lvmin, ps, rcs, rls, m, cp, k, w, fgr, inv_m, eta, h, cap, v_stall):
-    """One step of m strategies over block-local arrays: a loop LLVM turns into SIMD."""
+def _cell(lv, lt, le, lemin, lvmin, ps, rcs, rls, wa, wb, m, cp, k, w, ch, sh, fgr, inv_m, eta, h, cap,
+          v_stall):
+    """One step of m strategies over block-local arrays: a loop LLVM turns into SIMD.
+
+    The wind along the road is the course's own (w) plus each strategy's (wa, wb), the
+    components toward north and east of a wind of its own, projected on the heading."""
     for j in range(m):
-        v1, dt, e1, _ = _step(lv[j], le[j], ps[j], rcs[j], rls[j], cp, k, w, fgr, inv_m, eta, h, cap, v_stall)
+        wj = w + ch * wa[j] + sh * wb[j]
+        v1, dt, e1, _ = _step(lv[j], le[j], ps[j], rcs[j], rls[j], cp, k, wj, fgr, inv_m, eta, h, cap, v_stall)
         lv[j] = v1
         lt[j] += dt
         le[j] = e1
@@ -78,8 +83,8 @@ def _cell(lv, lt, le, lemin, lvmin, ps, rcs, rls, m, cp, k, w, fgr, inv_m, eta, 
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def _advance(v, t, e, e_min, v_min, power, rc, rl, cp, cell_seg, cell_h, cell_n, cell_k,
-             cell_w, cell_fgr, cell_cap, inv_m, eta, v_stall, splits, seg_end_cell):
+def _advance(v, t, e, e_min, v_min, power, rc, rl, wind_n, wind_e, cp, cell_seg, cell_h, cell_n, cell_k,
+             cell_w, cell_cos, cell_sin, cell_fgr, cell_cap, inv_m, eta, v_stall, splits, seg_end_cell):
     """Advance n strategies over the cells given; state arrays are updated in place.
 
     power, rc, rl: (segments, n), row = segment of the cell (cell_seg). splits: (segments, n)
@@ -99,14 +104,16 @@ def _advance(v, t, e, e_min, v_min, power, rc, rl, cp, cell_seg, cell_h, cell_n,
         le = e[j0:j0 + m].copy()
         lemin = e_min[j0:j0 + m].copy()
         lvmin = v_min[j0:j0 + m].copy()
+        wa = wind_n[j0:j0 + m].copy()
+        wb = wind_e[j0:j0 + m].copy()
         for c in range(ncell):
             s = cell_seg[c]
             ps = power[s, j0:j0 + m]
             rcs = rc[s, j0:j0 + m]
             rls = rl[s, j0:j0 + m]
             for _ in range(cell_n[c]):
-                _cell(lv, lt, le, lemin, lvmin, ps, rcs, rls, m, cp, cell_k[c], cell_w[c], cell_fgr[c],
-                      inv_m, eta, cell_h[c], cell_cap[c], v_stall)
+                _cell(lv, lt, le, lemin, lvmin, ps, rcs, rls, wa, wb, m, cp, cell_k[c], cell_w[c], cell_cos[c],
+                      cell_sin[c], cell_fgr[c], inv_m, eta, cell_h[c], cell_cap[c], v_stall)
             if want_splits and seg_end_cell[s] == c:
                 splits[s, j0:j0 + m] = lt
         v[j0:j0 + m] = lv
@@ -222,10 +229,16 @@ class RaceModel:
         self.cell_k = 0.5 * rho * phys.cda_m2
         m, g = phys.moving_mass_kg, params.g_mps2
         self.cell_fgr = m * g * (np.sin(theta) + phys.crr * np.cos(theta))
-        if params.wind_speed_mps > 0:
+        self.has_headings = has_headings(course)
+        if self.has_headings:
             hd = np.radians(course["heading_deg"].to_numpy(float))
-            hmid = np.degrees(np.arctan2(np.sin(hd[1:]) + np.sin(hd[:-1]), np.cos(hd[1:]) + np.cos(hd[:-1])))
-            self.cell_w = ph.wind_along_mps(hmid[gcell], params.wind_speed_mps, params.wind_from_deg)
+            hmid = np.arctan2(np.sin(hd[1:]) + np.sin(hd[:-1]), np.cos(hd[1:]) + np.cos(hd[:-1]))[gcell]
+            self.cell_cos, self.cell_sin = np.cos(hmid), np.sin(hmid)
+        else:
+            self.cell_cos = self.cell_sin = np.zeros(mid.size)
+        if params.wind_speed_mps > 0:
+            self.cell_w = ph.wind_along_mps(np.degrees(np.arctan2(self.cell_sin, self.cell_cos)),
+                                            params.wind_speed_mps, params.wind_from_deg)
         else:
             self.cell_w = np.zeros(mid.size)
         radius = course["radius_m"].to_numpy(float)
@@ -275,11 +288,23 @@ class RaceModel:
         v0 = self.params.start_speed_mps
         return RaceState(np.full(n, v0), np.zeros(n), np.ones(n), np.ones(n), np.full(n, v0))
 
+    def strategy_winds(self, wind_speed_mps, wind_from_deg, n):
+        """Per-strategy wind (speed, from-direction) as components toward north and east [m/s]."""
+        if wind_speed_mps is None:
+            return np.zeros(n), np.zeros(n)
+        speed = np.broadcast_to(np.asarray(wind_speed_mps, float), (n,))
+        toward = np.radians(np.broadcast_to(np.asarray(wind_from_deg, float), (n,)) + 180.0)
+        if np.any(speed > 0) and not self.has_headings:
+            raise InputError("course", "heading_deg", "this course has no headings, so wind cannot be applied")
+        return np.ascontiguousarray(speed * np.cos(toward)), np.ascontiguousarray(speed * np.sin(toward))
+
     def advance(self, state: RaceState, power_w, first_segment=0, last_segment=None, splits=None,
-                rates=None):
+                rates=None, wind_speed_mps=None, wind_from_deg=None):
         """Race ``state`` over segments ``first_segment..last_segment-1`` in place.
 
         ``power_w`` is (n, segments covered) [W]; ``splits`` (n, all segments) receives the times.
+        ``wind_speed_mps``, ``wind_from_deg``: optional wind of each strategy, added to the
+        model's own (that is how many winds are raced in one batch).
         """
         last_segment = self.n_segments if last_segment is None else last_segment
         power = np.ascontiguousarray(np.asarray(power_w, dtype=float).T)
@@ -289,17 +314,22 @@ class RaceModel:
                                                             np.ascontiguousarray(rates[1].T))
         c0, c1 = self.seg_first_cell[first_segment], self.seg_end_cell[last_segment - 1] + 1
         split_arr = np.empty((0, state.v.size)) if splits is None else np.empty((power.shape[0], state.v.size))
-        _advance(state.v, state.t, state.e, state.e_min, state.v_min, power, rc, rl,
+        wind_n, wind_e = self.strategy_winds(wind_speed_mps, wind_from_deg, state.v.size)
+        _advance(state.v, state.t, state.e, state.e_min, state.v_min, power, rc, rl, wind_n, wind_e,
                  self.cp_w, self.cell_seg[c0:c1] - first_segment, self.cell_h[c0:c1], self.cell_n[c0:c1],
-                 self.cell_k[c0:c1], self.cell_w[c0:c1], self.cell_fgr[c0:c1], self.cell_cap[c0:c1],
+                 self.cell_k[c0:c1], self.cell_w[c0:c1], self.cell_cos[c0:c1], self.cell_sin[c0:c1],
+                 self.cell_fgr[c0:c1], self.cell_cap[c0:c1],
                  self.inv_m, self.eta, self.params.stall_speed_mps, split_arr,
                  self.seg_end_cell[first_segment:last_segment] - c0)
         if splits is not None:
             splits[:, first_segment:last_segment] = split_arr.T
         return state
 
-    def simulate(self, power_w, splits=False) -> RaceResult:
-        """Race n strategies, (n, segments) [W], from the start to the line."""
+    def simulate(self, power_w, splits=False, wind_speed_mps=None, wind_from_deg=None) -> RaceResult:
+        """Race n strategies, (n, segments) [W], from the start to the line.
+
+        ``wind_speed_mps``, ``wind_from_deg``: optional per-strategy wind, added to the model's.
+        """
         p = np.atleast_2d(np.asarray(power_w, dtype=float))
         if p.shape[1] != self.n_segments:
             raise ValueError(f"a strategy has one power per segment ({self.n_segments}), got {p.shape[1]}")
@@ -307,7 +337,7 @@ class RaceModel:
             raise ValueError("powers must be finite and not negative")
         state = self.initial_state(p.shape[0])
         split_arr = np.empty((p.shape[0], self.n_segments)) if splits else None
-        self.advance(state, p, splits=split_arr)
+        self.advance(state, p, splits=split_arr, wind_speed_mps=wind_speed_mps, wind_from_deg=wind_from_deg)
         return self.result(state, split_arr)
 
     def result(self, state: RaceState, splits=None) -> RaceResult:

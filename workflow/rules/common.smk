@@ -1,5 +1,5 @@
 # Helpers shared by the rules: what courses, riders and weathers the run covers.
-import os
+import re
 
 from ttpace.course import discover_courses
 from ttpace.rider import discover_riders
@@ -44,6 +44,17 @@ def course_figures():
 
 
 WEATHER = config["weather"]
+
+
+def _one_of(names):
+    return "|".join(re.escape(n) for n in names) or "(?!)"
+
+
+# Names contain dashes, so file patterns like strategy-{course}-{weather} need the lists.
+wildcard_constraints:
+    course=_one_of(COURSES),
+    rider=_one_of(RIDERS),
+    weather=_one_of(WEATHER),
 
 
 def is_profile_course(course):
@@ -91,6 +102,74 @@ def plan_files():
     return [f"results/plans/{r}/{c}/{w}.csv" for r, c, w in plan_combinations()]
 
 
+def study_stretch_arg():
+    stretch = config["studies"]["missed_targets"]["stretch_m"]
+    return "" if stretch is None else f"--stretch {stretch[0]},{stretch[1]}"
+
+
+_conv = config["studies"]["convergence"]
+CONVERGENCE_COURSE = (
+    _conv["course"] if _conv["course"] in COURSE_FILES else _conv["fallback_course"]
+)
+CONVERGENCE_RIDER = _conv["rider"]
+
+
+def study_files():
+    return [f"results/studies/{r}/{c}/summary.json" for r in RIDERS for c in COURSES]
+
+
+def strategy_figures():
+    return [
+        f"results/report/figures/strategy-{c}-{w}.png" for c in COURSES for w in weathers_for(c)
+    ]
+
+
+def convergence_files():
+    if CONVERGENCE_COURSE not in COURSE_FILES or CONVERGENCE_RIDER not in RIDER_CARDS:
+        return []
+    return ["results/report/figures/convergence.png", "results/report/tables/convergence.md"]
+
+
+RACE_PLAN_WEATHER = config["report"]["race_plan_weather"]
+if RACE_PLAN_WEATHER not in WEATHER:
+    raise ValueError(
+        f"config.yaml: report.race_plan_weather: {RACE_PLAN_WEATHER!r} is not a weather scenario"
+    )
+
+
+def race_plan_files():
+    return [
+        f"results/report/race-plans/race-plan-{r}-{c}.png"
+        for r in RIDERS
+        for c in COURSES
+        if RACE_PLAN_WEATHER in weathers_for(c)
+    ]
+
+
+def figure_targets():
+    return (
+        [f for f in course_figures() if f.endswith(".png")]
+        + ["results/report/figures/riders-power-duration.png"]
+        + strategy_figures()
+        + [
+            f"results/report/figures/{k}-{r}-{c}.png"
+            for k in ("wind-grid", "random-winds", "missed-targets")
+            for r in RIDERS
+            for c in COURSES
+        ]
+        + [f for f in convergence_files() if f.endswith(".png")]
+        + ["results/report/figures/validation.png"]
+        + race_plan_files()
+    )
+
+
+def table_targets():
+    return [
+        f"results/report/tables/{t}.md"
+        for t in ("rider-models", "rain", "missed-targets", "random-winds", "validation")
+    ] + [f for f in convergence_files() if f.endswith(".md")]
+
+
 def all_targets():
     return (
         expand("results/courses/{course}.parquet", course=COURSES)
@@ -98,4 +177,10 @@ def all_targets():
         + expand("results/riders/{rider}.json", rider=RIDERS)
         + ["results/report/figures/riders-power-duration.png", "results/report/tables/rider-models.md"]
         + plan_files()
+        + study_files()
+        + strategy_figures()
+        + convergence_files()
+        + figure_targets()
+        + table_targets()
+        + ["results/report/index.html"]
     )

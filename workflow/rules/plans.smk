@@ -10,6 +10,7 @@ rule plan:
     output:
         plan="results/plans/{rider}/{course}/{weather}.csv",
         summary="results/plans/{rider}/{course}/{weather}.json",
+        trace="results/plans/{rider}/{course}/{weather}.trace.parquet",
     params:
         model=lambda wc: model_param_args(wc.weather),
         optimizer=optimizer_args(),

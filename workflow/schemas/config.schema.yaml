@@ -167,3 +167,17 @@ properties:
           course: {description: "Course of the study when present.", type: string, default: tokyo2020-men-itt}
           fallback_course: {description: "Course used when the first is absent.", type: string, default: demo-hilly-loop}
           n: {description: "Values of n.", type: array, items: {type: integer, minimum: 1}, default: [100, 300, 1000, 3000]}
+  report:
+    description: The report.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      race_plan_weather:
+        description: Weather scenario whose plan goes on the one-page race plans.
+        type: string
+        default: calm
+  shared_data:
+    description: Folder of the reference data (real courses, race results) for validation; $TTPACE_SHARED_DATA overrides it. When absent, validation reports that it is absent.
+    type: string
+    default: ../shared/data

@@ -1,0 +1,221 @@
+"""The report: race-plan pages for the rider, validation against real races, the index page."""
+
+from __future__ import annotations
+
+import html
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .plots import _hms  # noqa: E402
+
+
+def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0):
+    """Segment ends that are tops of climbs: elevation peaks with at least min_gain_m below them."""
+    e = np.concatenate([[plan["elevation_start_m"].iloc[0]], plan["elevation_end_m"].to_numpy()]) \
+        if "elevation_end_m" in plan else np.interp(np.concatenate([[0], plan["end_m"]]), course["distance_m"],
+                                                     course["elevation_m"])
+    tops = []
+    for i in range(1, e.size):
+        nxt = e[i + 1] if i + 1 < e.size else -np.inf
+        if e[i] >= e[i - 1] and e[i] > nxt:
+            low = e[:i].min()
+            if e[i] - low >= min_gain_m:
+                tops.append(i - 1)
+    return tops
+
+
+def race_plan_page(course, plan, summary, study, rider_name, course_name, weather_name, weather_spec):
+    """One page a directeur sportif can tape to the top tube."""
+    fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 1.1, 2.3], hspace=0.35, wspace=0.25)
+    t_finish = summary["finish_time_s"]
+    miss = (study or {}).get("missed_targets", {})
+    rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {_hms(miss['p5_s'])} " \
+          f"to {_hms(miss['p95_s'])} (5-95 %)" if miss else ""
+    wind = weather_spec.get("wind_speed_mps", 0)
+    weather_text = (f"wind {wind:g} m/s from {weather_spec.get('wind_from_deg', 0):g}°" if wind else "calm") + \
+        (", wet road" if weather_spec.get("rain") else ", dry road")
+    fig.suptitle(f"{rider_name} — {course_name}\nexpected {_hms(t_finish)}{rng}\n"
+                 f"planned for: {weather_name} ({weather_text})", fontsize=13, fontweight="bold", y=0.985)
+    ax_map = fig.add_subplot(gs[0, 0])
+    if np.isfinite(course["east_m"]).all():
+        e, n = course["east_m"] / 1000, course["north_m"] / 1000
+        seg_of = np.searchsorted(plan["end_m"].to_numpy(), course["distance_m"].to_numpy(), side="left")
+        seg_of = np.minimum(seg_of, len(plan) - 1)
+        power = plan["power_w"].to_numpy()[seg_of]
+        sc = ax_map.scatter(e, n, c=power, s=4, cmap="plasma")
+        ax_map.plot(e.iloc[0], n.iloc[0], "g^", ms=9)
+        ax_map.plot(e.iloc[-1], n.iloc[-1], "rs", ms=7)
+        for i, row in plan.iterrows():
+            k = int(np.searchsorted(course["distance_m"], row["start_m"]))
+            ax_map.annotate(str(int(row["segment_id"])), (e.iloc[k], n.iloc[k]), fontsize=7)
+        ax_map.set_aspect("equal", adjustable="datalim")
+        ax_map.set(xlabel="East [km]", ylabel="North [km]")
+        fig.colorbar(sc, ax=ax_map, label="W", shrink=0.8)
+    else:
+        ax_map.axis("off")
+        ax_map.text(0.5, 0.5, "profile only:\nno map", ha="center", va="center")
+    ax_map.set_title("course", fontsize=10)
+    ax_info = fig.add_subplot(gs[0, 1])
+    ax_info.axis("off")
+    lines = [f"length {course['distance_m'].iloc[-1] / 1000:.1f} km",
+             f"average {course['distance_m'].iloc[-1] / t_finish * 3.6:.1f} km/h",
+             f"mean power {np.average(plan['power_w'], weights=np.diff(np.concatenate([[0], plan['split_time_s']]))):.0f} W",
+             f"energy left at the line {plan['energy_end'].iloc[-1]:.2f}"]
+    if miss:
+        lines.append(f"climb {miss['stretch_m'][0] / 1000:.1f}-{miss['stretch_m'][1] / 1000:.1f} km: "
+                     f"{_hms(miss['stretch_median_s'])}")
+    ax_info.text(0.0, 0.95, "\n".join(lines), va="top", fontsize=12, family="monospace")
+    ax_prof = fig.add_subplot(gs[1, :])
+    km = course["distance_m"] / 1000
+    ax_prof.fill_between(km, course["elevation_m"], course["elevation_m"].min() - 5, color="0.85")
+    ax_prof.set_ylabel("elevation [m]")
+    axp = ax_prof.twinx()
+    x = np.column_stack([plan["start_m"], plan["end_m"]]).ravel() / 1000
+    axp.plot(x, np.repeat(plan["power_w"].to_numpy(), 2), color="C3", lw=2.5)
+    for _, row in plan.iterrows():
+        axp.text((row["start_m"] + row["end_m"]) / 2000, row["power_w"] + 4, f"{row['power_w']:.0f}",
+                 ha="center", fontsize=8, color="C3")
+    axp.set_ylabel("power [W]", color="C3")
+    ax_prof.set_xlabel("distance [km]")
+    ax_prof.set_title("power to hold on each segment", fontsize=10)
+    ax_tab = fig.add_subplot(gs[2, :])
+    ax_tab.axis("off")
+    tops = set(climb_tops(plan, course))
+    rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", f"{r.power_w:.0f}",
+             _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
+            for i, r in enumerate(plan.itertuples())]
+    table = ax_tab.table(cellText=rows, colLabels=["seg", "km", "W", "split at end"], loc="upper center",
+                         cellLoc="center", colWidths=[0.1, 0.3, 0.15, 0.35])
+    table.auto_set_font_size(False)
+    size = 13 if len(rows) <= 20 else (10 if len(rows) <= 32 else 8)
+    table.set_fontsize(size)
+    table.scale(1, 1.5 if len(rows) <= 20 else 1.15)
+    for (r, _), cell in table.get_celld().items():
+        if r == 0:
+            cell.set_text_props(fontweight="bold")
+    return fig
+
+
+# ----------------------------------------------------------------- validation
+
+#: Races in ../shared/data/results/race-results.csv predicted here: race -> (course file, rider, name).
+VALIDATION_RACES = [
+    ("tokyo2020-men-itt", "courses/tokyo2020-men-itt.gpx", "ganna", "Filippo Ganna"),
+    ("tokyo2020-women-itt", "courses/tokyo2020-women-itt.gpx", "dygert", "Chloe Dygert"),
+    ("flanders2021-men-itt", "courses/flanders2021-men-itt.profile.csv", "ganna", "Filippo Ganna"),
+]
+
+CALIBRATION_NOTE = {
+    "ganna": "none to this race; A fixed at 25 W (assumption), CdA and bike mass assumed",
+    "dygert": "none to this race; W', Pmax, A fixed from the literature, CP from a 2015 effort",
+}
+
+
+def shared_data_dir(configured=None) -> Path:
+    return Path(os.environ.get("TTPACE_SHARED_DATA") or configured or "../shared/data")
+
+
+def validate(shared: Path, fits_dir: Path, riders_dir: Path, physics_profiles=("paper", "realistic")):
+    """Predicted (optimised plan, calm) against real finishing times."""
+    from .course import build_course
+    from .optimize import optimise
+    from .physics import ModelParams
+    from .rider import read_card, read_fitted
+    from .simulate import RaceModel
+
+    results = pd.read_csv(shared / "results" / "race-results.csv")
+    rows = []
+    for race, course_file, rider, name in VALIDATION_RACES:
+        real = results[(results["race"] == race) & (results["rider"] == name)]
+        fit_path = fits_dir / f"{rider}.json"
+        if real.empty or not (shared / course_file).exists() or not fit_path.exists():
+            continue
+        course, segments, _ = build_course(shared / course_file)
+        fit, card = read_fitted(fit_path), read_card(riders_dir / f"{rider}.yaml")
+        for profile in physics_profiles:
+            model = RaceModel(course, segments, fit, ModelParams(physics=profile), card)
+            plan = optimise(model, "best")
+            t_real = float(real["time_s"].iloc[0])
+            rows.append({"race": race, "rider": name, "course_file": course_file, "physics": profile,
+                         "predicted_s": plan.finish_time_s, "real_s": t_real,
+                         "error_pct": 100 * (plan.finish_time_s / t_real - 1),
+                         "real_time_derived": real["derived"].iloc[0],
+                         "calibrated": CALIBRATION_NOTE.get(rider, "none")})
+    return pd.DataFrame(rows)
+
+
+def validation_figure(df):
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    if df.empty:
+        ax.axis("off")
+        ax.text(0.5, 0.5, "no race could be validated", ha="center")
+        return fig
+    for i, (profile, g) in enumerate(df.groupby("physics")):
+        ax.scatter(g["real_s"] / 60, g["predicted_s"] / 60, s=40, color=f"C{i}", label=f"physics '{profile}'")
+        for _, r in g.iterrows():
+            ax.annotate(f"{r['race']} ({r['error_pct']:+.1f} %)", (r["real_s"] / 60, r["predicted_s"] / 60),
+                        fontsize=7, xytext=(4, -3), textcoords="offset points")
+    lo = min(df["real_s"].min(), df["predicted_s"].min()) / 60 * 0.95
+    hi = max(df["real_s"].max(), df["predicted_s"].max()) / 60 * 1.05
+    ax.plot([lo, hi], [lo, hi], color="0.5", lw=1, ls="--")
+    ax.set(xlabel="real finishing time [min]", ylabel="predicted [min]", xlim=(lo, hi), ylim=(lo, hi),
+           title="Predicted against real finishing times")
+    ax.legend(fontsize=8)
+    return fig
+
+
+# --------------------------------------------------------------------- index
+
+#: Sections of the index in the paper's order: (title, file prefix, caption).
+SECTIONS = [
+    ("Courses (paper Figure 1)", "course-", "-3d", "The course in East/North/Up, elevation exaggerated."),
+    ("Corners (paper Figure 2)", "course-", "-radius", "Radius of curvature along the course (log scale)."),
+    ("Segments", "course-", "-segments", "Segment boundaries at extremes of elevation and slope, over the profile."),
+    ("Riders (paper Figure 4)", "riders-power-duration", "", "Omni-PD power-duration curves and the published efforts they fit."),
+    ("Strategies", "strategy-", "", "Optimised power per segment of every rider over the profile, with the energy trace."),
+    ("Wind sensitivity (paper heat maps)", "wind-grid-", "", "A plan raced in other winds: finishing time minus calm time."),
+    ("Random winds", "random-winds-", "", "Finishing times in 10,000 random winds, direction and speed uniform."),
+    ("Missed targets", "missed-targets-", "", "Finishing times when every segment misses its target by N(0, (P/50)²)."),
+    ("Tree search convergence", "convergence", "", "The paper's tree search at growing n against DP with refinement."),
+    ("Validation", "validation", "", "Predicted against real finishing times on the real courses."),
+    ("Race plans", "race-plan-", "", "One page per rider and course, for the top tube."),
+]
+
+
+def index_page(report_dir: Path, tables: list[Path]):
+    """Markdown and HTML index of every figure (PNG) and table (Markdown) of the report."""
+    figs = sorted((report_dir / "figures").glob("*.png")) + sorted((report_dir / "race-plans").glob("*.png"))
+    used = set()
+    md = ["# ttpace report", "", "Every figure has an SVG beside its PNG; every table a CSV beside its Markdown.", ""]
+    body = ["<h1>ttpace report</h1>"]
+    for title, prefix, suffix, caption in SECTIONS:
+        chosen = [f for f in figs if f.name.startswith(prefix) and f.stem.endswith(suffix) and f not in used
+                  and (suffix or not any(f.stem.endswith(s) for _, p, s, _ in SECTIONS if s and p == prefix))]
+        if not chosen:
+            continue
+        used.update(chosen)
+        md += [f"## {title}", "", caption, ""]
+        body += [f"<h2>{html.escape(title)}</h2>", f"<p>{html.escape(caption)}</p>"]
+        for f in chosen:
+            rel = f.relative_to(report_dir).as_posix()
+            md += [f"![{f.stem}]({rel})", f"*{f.stem}*", ""]
+            body.append(f'<figure><img src="{rel}" style="max-width:100%"><figcaption>{html.escape(f.stem)}'
+                        "</figcaption></figure>")
+    md += ["## Tables", ""]
+    body.append("<h2>Tables</h2>")
+    for t in tables:
+        rel = Path(os.path.relpath(t, report_dir)).as_posix()
+        md += [f"### {t.stem}", "", t.read_text(), ""]
+        body += [f"<h3>{html.escape(t.stem)}</h3>", f'<pre>{html.escape(t.read_text())}</pre>',
+                 f'<p><a href="{rel.replace(".md", ".csv")}">CSV</a></p>']
+    page = ("<!doctype html><meta charset='utf-8'><title>ttpace report</title>"
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}</style>" + "\n".join(body))
+    return "\n".join(md) + "\n", page

@@ -1,0 +1,31 @@
+"""Writing tables: Parquet with provenance metadata, CSV and Markdown for the report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .errors import atomic_output
+
+
+def write_parquet(df: pd.DataFrame, path, meta: dict) -> None:
+    """Parquet whose schema metadata key ``ttpace`` holds what made it (inputs, settings, seed)."""
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                           b"ttpace": json.dumps(meta, default=str).encode()})
+    with atomic_output(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def write_csv_md(df: pd.DataFrame, stem, floatfmt=".4g") -> None:
+    """``stem.csv`` and ``stem.md`` (blank cells for missing values)."""
+    stem = Path(stem)
+    with atomic_output(stem.with_suffix(".csv")) as tmp:
+        df.to_csv(tmp, index=False, float_format="%.6g")
+    with atomic_output(stem.with_suffix(".md")) as tmp:
+        shown = df.astype(object).where(df.notna(), "")
+        tmp.write_text(shown.to_markdown(index=False, floatfmt=floatfmt) + "\n")

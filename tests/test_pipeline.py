@@ -1,0 +1,143 @@
+"""End to end: the Snakemake pipeline on a copy of the repository with a small config.
+
+One GPX dropped into data/tracks gets its plans, studies and figures with no other
+change; a second run does nothing; touching one GPX reruns only what depends on it;
+a run killed mid-way and started again gives the results of an uninterrupted run.
+"""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import REPO, enu_to_latlon, write_gpx
+
+SMALL = """
+riders: [ganna]
+weather:
+  calm: {wind_speed_mps: 0, wind_from_deg: 0, rain: false}
+  wind-toward-east-10: {wind_speed_mps: 10, wind_from_deg: 270, rain: false}
+optimizer:
+  levels: {count: 5}
+  tree: {n: 20, k: 3}
+studies:
+  wind_grid: {speeds_mps: [0, 10], directions: 4}
+  random_winds: 200
+  missed_targets: {races: 50}
+  convergence: {rider: ganna, course: none, fallback_course: demo-park-loop, n: [5, 10]}
+"""
+
+
+def copy_repo(dest: Path):
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO, capture_output=True,
+                           text=True, check=True).stdout.split()
+    for f in files:
+        if (REPO / f).is_file():
+            (dest / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(REPO / f, dest / f)
+    for f in ("demo-hilly-loop.gpx", "demo-flat-p2p.gpx"):
+        (dest / "data" / "tracks" / f).unlink()
+    (dest / "small.yaml").write_text(SMALL)
+    return dest
+
+
+def env():
+    e = dict(os.environ)
+    e["PATH"] = str(Path(sys.executable).parent) + os.pathsep + e["PATH"]
+    e["TTPACE_SHARED_DATA"] = "/nonexistent"  # validation reports absence instead of running
+    e.pop("CI", None)
+    return e
+
+
+def snakemake(workdir, *args, check=True, timeout=900):
+    cmd = [sys.executable, "-m", "snakemake", "-c2", "--configfile", "config.yaml", "small.yaml", *args]
+    out = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env(), timeout=timeout)
+    if check and out.returncode != 0:
+        raise AssertionError(out.stdout[-3000:] + out.stderr[-3000:])
+    return out
+
+
+def new_course(path):
+    a = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    east, north = 450 * np.cos(a) + 300 * np.cos(3 * a), 450 * np.sin(a)
+    lat, lon = enu_to_latlon(east, north, 47.0, 8.0)
+    write_gpx(path, lat, lon, 400 + 20 * np.sin(2 * a))
+
+
+@pytest.fixture(scope="module")
+def repo_copy(tmp_path_factory):
+    d = copy_repo(tmp_path_factory.mktemp("pipeline"))
+    snakemake(d)
+    return d
+
+
+def test_full_run_makes_the_report(repo_copy):
+    d = repo_copy
+    for f in ("results/report/index.html", "results/report/index.md",
+              "results/report/race-plans/race-plan-ganna-demo-park-loop.pdf",
+              "results/report/figures/wind-grid-ganna-demo-park-loop.svg",
+              "results/report/tables/validation.md", "results/report/figures/convergence.png",
+              "results/studies/ganna/demo-park-loop/missed-targets.parquet"):
+        assert (d / f).exists(), f
+    assert "reference data absent" in (d / "results/report/tables/validation.md").read_text()
+    for rule in ("course", "plan", "study"):
+        assert any((d / "results" / "logs" / rule).rglob("*.log")), rule
+        assert any((d / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
+
+
+def test_second_run_does_nothing(repo_copy):
+    text = snakemake(repo_copy, "-n").stdout
+    assert "Nothing to be done" in text
+
+
+def test_dropped_gpx_gets_everything_and_touch_reruns_only_its_course(repo_copy):
+    d = repo_copy
+    new_course(d / "data" / "tracks" / "dropped-in.gpx")
+    dry = snakemake(d, "-n").stdout
+    assert "results/courses/dropped-in.parquet" in dry
+    assert "results/courses/demo-park-loop.parquet" not in dry.split("Job stats")[0].replace(
+        "input: results/courses/demo-park-loop.parquet", "")  # the old course is not remade
+    snakemake(d)
+    for f in ("results/plans/ganna/dropped-in/calm.csv", "results/plans/ganna/dropped-in/wind-toward-east-10.csv",
+              "results/studies/ganna/dropped-in/summary.json",
+              "results/report/figures/strategy-dropped-in-calm.png",
+              "results/report/figures/course-dropped-in-3d.png",
+              "results/report/race-plans/race-plan-ganna-dropped-in.png"):
+        assert (d / f).exists(), f
+    assert "dropped-in" in (d / "results/report/index.md").read_text()
+    time.sleep(1.1)
+    (d / "data" / "tracks" / "demo-park-loop.gpx").touch()
+    dry = snakemake(d, "-n").stdout
+    outputs = [line.split("output: ", 1)[1] for line in dry.splitlines() if "output: " in line]
+    assert any("courses/demo-park-loop.parquet" in o for o in outputs)
+    assert not any("dropped-in" in o and "report/" not in o and "tables" not in o for o in outputs)
+
+
+def test_killed_run_resumes_to_the_same_results(repo_copy, tmp_path):
+    d = copy_repo(tmp_path)
+    cmd = [sys.executable, "-m", "snakemake", "-c2", "--configfile", "config.yaml", "small.yaml"]
+    proc = subprocess.Popen(cmd, cwd=d, env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((d / "results" / "plans").rglob("*.csv")):
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)  # mid-way: after the first plan, before the studies
+    proc.wait()
+    assert not (d / "results/report/index.html").exists()
+    snakemake(d, "--rerun-incomplete")
+    for f in sorted((repo_copy / "results" / "plans" / "ganna" / "demo-park-loop").glob("*.csv")):
+        assert (d / f.relative_to(repo_copy)).read_text() == f.read_text(), f.name
+    for f in ("wind-grid.parquet", "missed-targets.parquet", "rain.csv"):
+        import pandas as pd
+
+        rel = Path("results/studies/ganna/demo-park-loop") / f
+        if f.endswith(".parquet"):
+            pd.testing.assert_frame_equal(pd.read_parquet(d / rel), pd.read_parquet(repo_copy / rel))
+        else:
+            assert (d / rel).read_text() == (repo_copy / rel).read_text()

@@ -1,0 +1,97 @@
+"""Each study on a small case against a direct computation."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from test_optimize import TT, segments
+from test_simulate import make_course
+from ttpace import physics as ph
+from ttpace import studies
+from ttpace.optimize import optimise, power_levels
+from ttpace.simulate import RaceModel
+
+COURSE = make_course(6000, lambda d: 25 * np.sin(d / 600), heading=lambda d: (d / 6000 * 360 * 1.5) % 360,
+                     radius=lambda d: np.where(d % 1000 < 20, 15.0, np.inf))
+SEGS = segments(6000, 5)
+
+
+def model(**kw):
+    return RaceModel(COURSE, SEGS, TT, ph.ModelParams(mass_kg=75.0, **kw))
+
+
+PLAN = np.array([450.0, 430.0, 470.0, 420.0, 440.0])
+
+
+def test_wind_grid_calm_entries_equal_the_calm_race():
+    m = model()
+    grid = studies.wind_grid(m, PLAN, [0.0, 5.0], 8)
+    calm_t = m.simulate(PLAN[None]).finish_time_s[0]
+    assert (grid.loc[grid["wind_speed_mps"] == 0, "finish_time_s"] == calm_t).all()
+
+
+def test_wind_grid_entry_equals_a_model_built_with_that_wind():
+    grid = studies.wind_grid(model(), PLAN, [4.0, 9.0], 4)
+    for _, row in grid.iterrows():
+        direct = model(wind_speed_mps=row.wind_speed_mps, wind_from_deg=row.wind_from_deg).simulate(PLAN[None])
+        # Two arithmetic paths to the same wind component (precomputed per cell, or projected per
+        # strategy): they agree to rounding, 1e-12 relative.
+        assert row.finish_time_s == pytest.approx(direct.finish_time_s[0], rel=1e-12)
+
+
+def test_random_winds_are_uniform_and_each_race_is_right():
+    rng = np.random.default_rng(11)
+    df = studies.random_winds(model(), PLAN, 4000, rng)
+    assert df["wind_speed_mps"].between(0, 10).all() and df["wind_from_deg"].between(0, 360).all()
+    # Uniform on [0, 10]: mean 5 with a standard error of 10/sqrt(12·4000) = 0.046; 4 sigma.
+    assert df["wind_speed_mps"].mean() == pytest.approx(5.0, abs=0.19)
+    for i in (0, 1234, 3999):
+        row = df.iloc[i]
+        direct = model(wind_speed_mps=row.wind_speed_mps, wind_from_deg=row.wind_from_deg).simulate(PLAN[None])
+        assert row.finish_time_s == pytest.approx(direct.finish_time_s[0], rel=1e-12)
+    again = studies.random_winds(model(), PLAN, 4000, np.random.default_rng(11))
+    pd.testing.assert_frame_equal(df, again)  # seeded: the same config gives the same study
+
+
+def test_rain_table_diagonal_equals_the_optimised_times():
+    levels = power_levels(TT["cp_w"], 6)
+    dry_model, wet_model = model(), model(rain=True)
+    dry = optimise(dry_model, "best", levels)
+    wet = optimise(wet_model, "best", levels)
+    table = studies.rain_table(lambda w: model(rain=w), {False: dry.power_w, True: wet.power_w})
+    t = table.set_index(["planned_for", "raced_in"])["finish_time_s"]
+    assert t["dry", "dry"] == dry.finish_time_s and t["rain", "rain"] == wet.finish_time_s
+    # Each plan is the better one in the weather it was made for, and a wet road is slower.
+    assert t["dry", "dry"] <= t["rain", "dry"] and t["rain", "rain"] <= t["dry", "rain"]
+    assert t["dry", "rain"] > t["dry", "dry"]
+
+
+def test_missed_targets_against_direct_races():
+    m = model()
+    stretch = (1200.0, 3600.0)
+    zero = studies.missed_targets(m, PLAN, 5, 0.0, np.random.default_rng(1), stretch)
+    assert (zero["finish_time_s"] == m.simulate(PLAN[None]).finish_time_s[0]).all()
+    df = studies.missed_targets(m, PLAN, 200, 0.02, np.random.default_rng(2), stretch)
+    noisy = PLAN[None, :] * (1 + np.random.default_rng(2).normal(0, 0.02, (200, PLAN.size)))
+    direct = m.simulate(noisy[:3], splits=True)
+    np.testing.assert_array_equal(df["finish_time_s"].to_numpy()[:3], direct.finish_time_s)
+    # Stretch 1200..3600 m snaps to segment boundaries 1200 and 3600: segments 2 and 3.
+    np.testing.assert_array_equal(df["stretch_time_s"].to_numpy()[:3],
+                                  direct.split_times_s[:, 2] - direct.split_times_s[:, 0])
+    # 2 % noise on every segment moves the time by well under 2 %.
+    assert df["finish_time_s"].std() / df["finish_time_s"].mean() < 0.01
+
+
+def test_longest_climb():
+    segs = pd.DataFrame({"start_m": [0, 1000, 2000, 3000, 4000, 5000], "end_m": [1000, 2000, 3000, 4000, 5000, 6000],
+                         "length_m": [1000] * 6, "mean_grade": [0.01, -0.02, 0.03, 0.05, -0.01, 0.02],
+                         "elevation_start_m": [0, 10, -10, 20, 70, 60], "elevation_end_m": [10, -10, 20, 70, 60, 80]})
+    assert studies.longest_climb(segs) == (2000.0, 4000.0)
+
+
+def test_convergence_table():
+    df = studies.convergence(model(), power_levels(TT["cp_w"], 5), [3, 30], k=2, seed=4)
+    assert list(df["method"]) == ["tree", "tree", "best"]
+    best = df.loc[df["method"] == "best", "finish_time_s"].iloc[0]
+    np.testing.assert_allclose(df["gap_to_best_s"], df["finish_time_s"] - best)
+    assert (df["wall_time_s"] > 0).all()

@@ -1,0 +1,99 @@
+# Report: race plans for the top tube, validation against real races, summary
+# tables and the index page.
+
+
+rule race_plan:
+    input:
+        course="results/courses/{course}.parquet",
+        segments="results/courses/{course}.segments.csv",
+        plan=f"results/plans/{{rider}}/{{course}}/{RACE_PLAN_WEATHER}.csv",
+        study="results/studies/{rider}/{course}/summary.json",
+        card=rider_card,
+    output:
+        report(
+            multiext("results/report/race-plans/race-plan-{rider}-{course}", ".png", ".pdf"),
+            caption="../report/race_plan.rst",
+            category="Race plans",
+            subcategory="{rider}",
+        ),
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/race_plan/{rider}-{course}.log",
+    benchmark:
+        "results/benchmarks/race_plan/{rider}-{course}.tsv"
+    shell:
+        "ttpace race-plan --course {input.course} --segments {input.segments} --plan {input.plan}"
+        " --study {input.study} --rider-card {input.card} --course-name {wildcards.course}"
+        f" --weather {RACE_PLAN_WEATHER}"
+        " -o results/report/race-plans/race-plan-{wildcards.rider}-{wildcards.course} > {log} 2>&1"
+
+
+rule studies_tables:
+    input:
+        study_files(),
+    output:
+        report(
+            expand(
+                "results/report/tables/{table}.{ext}",
+                table=["rain", "missed-targets", "random-winds"],
+                ext=["csv", "md"],
+            ),
+            caption="../report/studies.rst",
+            category="Studies",
+        ),
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/studies_tables.log",
+    benchmark:
+        "results/benchmarks/studies_tables.tsv"
+    shell:
+        "ttpace studies-tables {input} --outdir results/report/tables > {log} 2>&1"
+
+
+rule validation:
+    input:
+        fits=expand("results/riders/{rider}.json", rider=RIDERS),
+    output:
+        table=report(
+            multiext("results/report/tables/validation", ".csv", ".md"),
+            caption="../report/validation.rst",
+            category="Validation",
+        ),
+        figure=report(
+            multiext("results/report/figures/validation", ".png", ".svg"),
+            caption="../report/validation.rst",
+            category="Validation",
+        ),
+    params:
+        shared=config["shared_data"],
+        riders_dir=config["riders_dir"],
+    threads: 2
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/validation.log",
+    benchmark:
+        "results/benchmarks/validation.tsv"
+    shell:
+        "NUMBA_NUM_THREADS={threads} ttpace validate --shared {params.shared} --fits results/riders"
+        " --riders-dir {params.riders_dir} --table results/report/tables/validation"
+        " --figure results/report/figures/validation > {log} 2>&1"
+
+
+rule report_index:
+    input:
+        figures=figure_targets(),
+        tables=table_targets(),
+    output:
+        md="results/report/index.md",
+        html=report("results/report/index.html", caption="../report/index.rst", category="Report"),
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/report_index.log",
+    benchmark:
+        "results/benchmarks/report_index.tsv"
+    shell:
+        "ttpace report-index --report-dir results/report --tables {input.tables} > {log} 2>&1"
