@@ -1,7 +1,7 @@
 """End to end: the Snakemake pipeline on a copy of the repository with a small config.
 
 One GPX dropped into data/tracks gets its plans, studies and figures with no other
-change; a second run does nothing; touching one GPX reruns only what depends on it;
+change; a second run does nothing; editing one GPX reruns only what depends on it;
 a run killed mid-way and started again gives the results of an uninterrupted run.
 """
 
@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from conftest import REPO, enu_to_latlon, write_gpx
 
@@ -43,7 +44,9 @@ def copy_repo(dest: Path):
             shutil.copy2(REPO / f, dest / f)
     for f in ("demo-hilly-loop.gpx", "demo-flat-p2p.gpx"):
         (dest / "data" / "tracks" / f).unlink()
-    (dest / "small.yaml").write_text(SMALL)
+    config = yaml.safe_load((dest / "config.yaml").read_text())
+    config.update(yaml.safe_load(SMALL))  # replaces whole sections, so only these weathers run
+    (dest / "config.yaml").write_text(yaml.safe_dump(config))
     return dest
 
 
@@ -56,7 +59,7 @@ def env():
 
 
 def snakemake(workdir, *args, check=True, timeout=900):
-    cmd = [sys.executable, "-m", "snakemake", "-c2", "--configfile", "config.yaml", "small.yaml", *args]
+    cmd = [sys.executable, "-m", "snakemake", "-c2", *args]
     out = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env(), timeout=timeout)
     if check and out.returncode != 0:
         raise AssertionError(out.stdout[-3000:] + out.stderr[-3000:])
@@ -86,7 +89,7 @@ def test_full_run_makes_the_report(repo_copy):
               "results/studies/ganna/demo-park-loop/missed-targets.parquet"):
         assert (d / f).exists(), f
     assert "reference data absent" in (d / "results/report/tables/validation.md").read_text()
-    for rule in ("course", "plan", "study"):
+    for rule in ("course", "plan", "wind_grid", "random_winds", "rain_table", "missed_targets", "race_plan"):
         assert any((d / "results" / "logs" / rule).rglob("*.log")), rule
         assert any((d / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
 
@@ -96,7 +99,7 @@ def test_second_run_does_nothing(repo_copy):
     assert "Nothing to be done" in text
 
 
-def test_dropped_gpx_gets_everything_and_touch_reruns_only_its_course(repo_copy):
+def test_dropped_gpx_gets_everything_and_an_edit_reruns_only_its_course(repo_copy):
     d = repo_copy
     new_course(d / "data" / "tracks" / "dropped-in.gpx")
     dry = snakemake(d, "-n").stdout
@@ -105,14 +108,16 @@ def test_dropped_gpx_gets_everything_and_touch_reruns_only_its_course(repo_copy)
         "input: results/courses/demo-park-loop.parquet", "")  # the old course is not remade
     snakemake(d)
     for f in ("results/plans/ganna/dropped-in/calm.csv", "results/plans/ganna/dropped-in/wind-toward-east-10.csv",
-              "results/studies/ganna/dropped-in/summary.json",
+              "results/studies/ganna/dropped-in/missed-targets.json",
+              "results/studies/ganna/dropped-in/wind-grid.parquet",
               "results/report/figures/strategy-dropped-in-calm.png",
               "results/report/figures/course-dropped-in-3d.png",
               "results/report/race-plans/race-plan-ganna-dropped-in.png"):
         assert (d / f).exists(), f
     assert "dropped-in" in (d / "results/report/index.md").read_text()
-    time.sleep(1.1)
-    (d / "data" / "tracks" / "demo-park-loop.gpx").touch()
+    # Snakemake reruns on changed content (a bare `touch` keeps the checksum and is ignored).
+    with open(d / "data" / "tracks" / "demo-park-loop.gpx", "a") as f:
+        f.write("<!-- edited -->\n")
     dry = snakemake(d, "-n").stdout
     outputs = [line.split("output: ", 1)[1] for line in dry.splitlines() if "output: " in line]
     assert any("courses/demo-park-loop.parquet" in o for o in outputs)
@@ -121,7 +126,7 @@ def test_dropped_gpx_gets_everything_and_touch_reruns_only_its_course(repo_copy)
 
 def test_killed_run_resumes_to_the_same_results(repo_copy, tmp_path):
     d = copy_repo(tmp_path)
-    cmd = [sys.executable, "-m", "snakemake", "-c2", "--configfile", "config.yaml", "small.yaml"]
+    cmd = [sys.executable, "-m", "snakemake", "-c2"]
     proc = subprocess.Popen(cmd, cwd=d, env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.time() + 120

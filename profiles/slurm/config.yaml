@@ -12,7 +12,9 @@ default-resources:
   runtime: 10
 set-threads:
   plan: 2
-  study: 2
+  wind_grid: 2
+  random_winds: 2
+  missed_targets: 2
   convergence: 2
   validation: 2
 set-resources:
@@ -28,9 +30,18 @@ set-resources:
   plan:
     mem_mb: 2000
     runtime: 15
-  study:
+  wind_grid:
+    mem_mb: 2000
+    runtime: 15
+  random_winds:
     mem_mb: 3000
     runtime: 20
+  missed_targets:
+    mem_mb: 2000
+    runtime: 15
+  rain_table:
+    mem_mb: 1000
+    runtime: 10
   strategies_figure:
     mem_mb: 1000
     runtime: 5

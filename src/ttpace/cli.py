@@ -176,7 +176,9 @@ def _read_plan(path):
 
 
 def _study(args):
+    """One study of one rider's plans on one course; ``--kind`` says which."""
     import numpy as np
+    import pandas as pd
 
     from . import physics as ph
     from . import plots, studies
@@ -186,81 +188,84 @@ def _study(args):
     from .tables import write_parquet
 
     plans = {}
-    base = None
     for f in args.plans:
         table, summary = _read_plan(f)
-        label = Path(f).stem
-        plans[label] = (table["power_w"].to_numpy(float), ph.ModelParams(**summary["params"]))
+        plans[Path(f).stem] = (table["power_w"].to_numpy(float), ph.ModelParams(**summary["params"]))
     calm_labels = [k for k, (_, p) in plans.items() if p.wind_speed_mps == 0 and not p.rain]
     if not calm_labels:
         raise InputError(args.plans[0], "", "the study needs a plan for calm, dry weather among --plans")
-    base = studies.calm(plans[calm_labels[0]][1])
-    calm_power = plans[calm_labels[0]][0]
+    calm_label = calm_labels[0]
+    base = studies.calm(plans[calm_label][1])
+    calm_power = plans[calm_label][0]
     model = load_model(args.course, args.rider, args.rider_card, args.segments, base)
-    seeds = np.random.SeedSequence(args.seed).spawn(2)
-    outdir, figs = Path(args.outdir), Path(args.figures)
-    meta = {"course": args.course, "rider": args.rider, "plans": args.plans, "seed": args.seed}
-    summary = {"name": args.name, "calm_plan": calm_labels[0], "seed": args.seed}
+    # One independent, reproducible stream per kind of study, all from the configured seed.
+    kinds = ("wind-grid", "random-winds", "rain", "missed-targets")
+    rng = np.random.default_rng(np.random.SeedSequence(args.seed).spawn(len(kinds))[kinds.index(args.kind)])
+    out = Path(args.output)
+    figure = Path(args.figure) if args.figure else None
+    meta = {"kind": args.kind, "course": args.course, "rider": args.rider, "plans": args.plans, "seed": args.seed}
     calm_times = {k: float(model.simulate(p[None]).finish_time_s[0]) for k, (p, _) in plans.items()}
-    summary["calm_times_s"] = calm_times
-    import pandas as pd
+    summary = {"kind": args.kind, "name": args.name, "calm_plan": calm_label, "seed": args.seed,
+               "calm_times_s": calm_times}
+    wind_labels = [k for k, (_, p) in plans.items() if not p.rain]
 
-    if model.has_headings:
-        wind_labels = [k for k, (_, p) in plans.items() if not p.rain]
+    if args.kind in ("wind-grid", "random-winds") and not model.has_headings:
+        why = "not studied: the course has no headings (an elevation profile without coordinates)"
+        summary["note"] = why
+        empty = pd.DataFrame({"plan": pd.Series(dtype=str), "wind_speed_mps": pd.Series(dtype=float),
+                              "wind_from_deg": pd.Series(dtype=float), "finish_time_s": pd.Series(dtype=float)})
+        write_parquet(empty, out, {**meta, "note": why})
+        plots.save(plots.note(why, args.name), figure)
+    elif args.kind == "wind-grid":
         grid = pd.concat([studies.wind_grid(model, plans[k][0], args.speeds, args.directions).assign(plan=k)
                           for k in wind_labels], ignore_index=True)
-        write_parquet(grid, outdir / "wind-grid.parquet", {**meta, "speeds_mps": args.speeds,
-                                                            "directions": args.directions})
-        plots.save(plots.wind_heatmaps(grid, calm_times, args.name), figs / f"wind-grid-{args.name}")
-        rand = pd.concat([studies.random_winds(model, plans[k][0], args.random_winds,
-                                               np.random.default_rng(seeds[0])).assign(plan=k)
+        write_parquet(grid, out, {**meta, "speeds_mps": args.speeds, "directions": args.directions})
+        plots.save(plots.wind_heatmaps(grid, calm_times, args.name), figure)
+        summary["worst_s"] = {k: float(g["finish_time_s"].max()) for k, g in grid.groupby("plan", sort=False)}
+    elif args.kind == "random-winds":
+        rand = pd.concat([studies.random_winds(model, plans[k][0], args.random_winds, rng).assign(plan=k)
                           for k in wind_labels], ignore_index=True)
-        write_parquet(rand, outdir / "random-winds.parquet", {**meta, "n": args.random_winds})
+        write_parquet(rand, out, {**meta, "n": args.random_winds})
         plots.save(plots.distributions({k: g["finish_time_s"] for k, g in rand.groupby("plan", sort=False)},
                                        "finishing time [s]", f"{args.name}: {args.random_winds:,} random winds"),
-                   figs / f"random-winds-{args.name}")
+                   figure)
         summary["random_winds"] = {k: {"median_s": float(g["finish_time_s"].median()),
                                        "p5_s": float(g["finish_time_s"].quantile(0.05)),
                                        "p95_s": float(g["finish_time_s"].quantile(0.95))}
                                    for k, g in rand.groupby("plan", sort=False)}
-    else:
-        why = "not studied: the course has no headings (an elevation profile without coordinates)"
-        summary["wind"] = why
-        empty = pd.DataFrame({"plan": pd.Series(dtype=str), "wind_speed_mps": pd.Series(dtype=float),
-                              "wind_from_deg": pd.Series(dtype=float), "finish_time_s": pd.Series(dtype=float)})
-        for stem in ("wind-grid", "random-winds"):
-            write_parquet(empty, outdir / f"{stem}.parquet", {**meta, "note": why})
-            plots.save(plots.note(why, args.name), figs / f"{stem}-{args.name}")
-    rain_labels = [k for k, (_, p) in plans.items() if p.rain and p.wind_speed_mps == 0]
-    if rain_labels:
-        rain = studies.rain_table(lambda wet: load_model(args.course, args.rider, args.rider_card, args.segments,
-                                                         replace(base, rain=wet)),
-                                  {False: calm_power, True: plans[rain_labels[0]][0]})
-    else:
-        rain = pd.DataFrame(columns=["planned_for", "raced_in", "finish_time_s"])
-    with atomic_output(outdir / "rain.csv") as tmp:
-        rain.to_csv(tmp, index=False)
-    summary["rain"] = rain.to_dict(orient="records")
-    stretch = args.stretch or studies.longest_climb(model.segments)
-    miss = studies.missed_targets(model, calm_power, args.missed, args.sd_fraction,
-                                  np.random.default_rng(seeds[1]), stretch)
-    write_parquet(miss, outdir / "missed-targets.parquet", {**meta, "n": args.missed,
-                                                             "sd_fraction": args.sd_fraction, "stretch_m": stretch})
-    plots.save(plots.distributions({"finish": miss["finish_time_s"]}, "finishing time [s]",
-                                   f"{args.name}: {args.missed:,} races missing each target by "
-                                   f"N(0, {args.sd_fraction:g} P)", {"finish": calm_times[calm_labels[0]]}),
-               figs / f"missed-targets-{args.name}")
-    first, last = studies.stretch_segments(model.segments, stretch)
-    summary["missed_targets"] = {
-        "n": args.missed, "sd_fraction": args.sd_fraction, "planned_s": calm_times[calm_labels[0]],
-        "median_s": float(miss["finish_time_s"].median()), "sd_s": float(miss["finish_time_s"].std()),
-        "p5_s": float(miss["finish_time_s"].quantile(0.05)), "p95_s": float(miss["finish_time_s"].quantile(0.95)),
-        "stretch_m": [float(model.segments["start_m"].iloc[first]), float(model.segments["end_m"].iloc[last])],
-        "stretch_median_s": float(miss["stretch_time_s"].median()),
-        "stretch_p5_s": float(miss["stretch_time_s"].quantile(0.05)),
-        "stretch_p95_s": float(miss["stretch_time_s"].quantile(0.95)),
-        "exhausted_fraction": float(miss["exhausted"].mean())}
-    write_json(summary, outdir / "summary.json")
+    elif args.kind == "rain":
+        rain_labels = [k for k, (_, p) in plans.items() if p.rain and p.wind_speed_mps == 0]
+        if rain_labels:
+            rain = studies.rain_table(
+                lambda wet: load_model(args.course, args.rider, args.rider_card, args.segments,
+                                       replace(base, rain=wet)),
+                {False: calm_power, True: plans[rain_labels[0]][0]})
+        else:
+            rain = pd.DataFrame(columns=["planned_for", "raced_in", "finish_time_s"])
+            summary["note"] = "no rain scenario among the plans"
+        with atomic_output(out) as tmp:
+            rain.to_csv(tmp, index=False)
+        summary["rain"] = rain.to_dict(orient="records")
+    elif args.kind == "missed-targets":
+        stretch = args.stretch or studies.longest_climb(model.segments)
+        miss = studies.missed_targets(model, calm_power, args.missed, args.sd_fraction, rng, stretch)
+        write_parquet(miss, out, {**meta, "n": args.missed, "sd_fraction": args.sd_fraction, "stretch_m": stretch})
+        plots.save(plots.distributions({"finish": miss["finish_time_s"], "stretch": miss["stretch_time_s"]},
+                                       "time [s]", f"{args.name}: {args.missed:,} races missing each target by "
+                                       f"N(0, ({args.sd_fraction:g} P)²)", {"finish": calm_times[calm_label]}),
+                   figure)
+        first, last = studies.stretch_segments(model.segments, stretch)
+        summary["missed_targets"] = {
+            "n": args.missed, "sd_fraction": args.sd_fraction, "planned_s": calm_times[calm_label],
+            "median_s": float(miss["finish_time_s"].median()), "sd_s": float(miss["finish_time_s"].std()),
+            "p5_s": float(miss["finish_time_s"].quantile(0.05)),
+            "p95_s": float(miss["finish_time_s"].quantile(0.95)),
+            "stretch_m": [float(model.segments["start_m"].iloc[first]), float(model.segments["end_m"].iloc[last])],
+            "stretch_median_s": float(miss["stretch_time_s"].median()),
+            "stretch_p5_s": float(miss["stretch_time_s"].quantile(0.05)),
+            "stretch_p95_s": float(miss["stretch_time_s"].quantile(0.95)),
+            "exhausted_fraction": float(miss["exhausted"].mean())}
+    write_json(summary, out.with_name(out.name.split(".")[0] + ".json"))
 
 
 def _strategies(args):
@@ -342,9 +347,11 @@ def _studies_tables(args):
     from .tables import write_csv_md
 
     rain, miss, winds = [], [], []
+    merged = {}
     for f in args.summaries:
-        rider, course = Path(f).parent.parent.name, Path(f).parent.name
-        s = json.loads(Path(f).read_text())
+        key = (Path(f).parent.parent.name, Path(f).parent.name)
+        merged.setdefault(key, {}).update(json.loads(Path(f).read_text()))
+    for (rider, course), s in merged.items():
         for r in s.get("rain", []):
             rain.append({"rider": rider, "course": course, **r})
         m = s["missed_targets"]
@@ -451,7 +458,8 @@ def build_parser():
     o.add_argument("-o", "--output", required=True, help="plan CSV; its JSON summary is written beside it")
     o.set_defaults(func=_optimize)
 
-    st = sub.add_parser("study", help="wind, rain and missed-target studies of one rider's plans on one course")
+    st = sub.add_parser("study", help="one sensitivity study of one rider's plans on one course")
+    st.add_argument("kind", choices=["wind-grid", "random-winds", "rain", "missed-targets"])
     st.add_argument("--course", required=True)
     st.add_argument("--segments")
     st.add_argument("--rider", required=True)
@@ -464,9 +472,9 @@ def build_parser():
     st.add_argument("--sd-fraction", type=float, default=0.02)
     st.add_argument("--stretch", type=lambda s: [float(x) for x in s.split(",")], help="START_M,END_M")
     st.add_argument("--seed", type=int, default=0)
-    st.add_argument("--name", required=True, help="RIDER-COURSE, for figure names")
-    st.add_argument("--outdir", required=True)
-    st.add_argument("--figures", required=True)
+    st.add_argument("--name", required=True, help="RIDER-COURSE, for figure titles")
+    st.add_argument("-o", "--output", required=True, help="table (Parquet, or CSV for rain); JSON summary beside")
+    st.add_argument("--figure", help="figure path without extension")
     st.set_defaults(func=_study)
 
     sg = sub.add_parser("plot-strategies", help="every rider's plan on one course, over its profile")

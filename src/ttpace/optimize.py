@@ -96,7 +96,7 @@ def _pareto(t, e, v):
     return order[keep]
 
 
-def dynamic_programming(model: RaceModel, levels, max_labels=3000, energy_bins=600) -> Plan:
+def dynamic_programming(model: RaceModel, levels, max_labels=1000, energy_bins=400) -> Plan:
     """Exact DP over discrete levels (up to the label cap); see the module docstring.
 
     When more than ``max_labels`` labels survive at a boundary, the earliest in each

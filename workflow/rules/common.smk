@@ -114,8 +114,24 @@ CONVERGENCE_COURSE = (
 CONVERGENCE_RIDER = _conv["rider"]
 
 
+STUDY_KINDS = ["wind-grid", "random-winds", "rain", "missed-targets"]
+
+
 def study_files():
-    return [f"results/studies/{r}/{c}/summary.json" for r in RIDERS for c in COURSES]
+    return [
+        f"results/studies/{r}/{c}/{k}.json" for r in RIDERS for c in COURSES for k in STUDY_KINDS
+    ]
+
+
+def study_options():
+    s = config["studies"]
+    speeds = ",".join(str(v) for v in s["wind_grid"]["speeds_mps"])
+    m = s["missed_targets"]
+    return (
+        f"--speeds {speeds} --directions {s['wind_grid']['directions']}"
+        f" --random-winds {s['random_winds']} --missed {m['races']}"
+        f" --sd-fraction {m['sd_fraction']} {study_stretch_arg()} --seed {s['seed']}"
+    )
 
 
 def strategy_figures():

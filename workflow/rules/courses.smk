@@ -7,8 +7,20 @@ rule course:
     output:
         course="results/courses/{course}.parquet",
         segments="results/courses/{course}.segments.csv",
-        figures=multiext("results/report/figures/course-{course}-", "3d.png", "3d.svg",
-                         "radius.png", "radius.svg", "segments.png", "segments.svg"),
+        figures=report(
+            multiext(
+                "results/report/figures/course-{course}-",
+                "3d.png",
+                "3d.svg",
+                "radius.png",
+                "radius.svg",
+                "segments.png",
+                "segments.svg",
+            ),
+            caption="../report/course.rst",
+            category="Courses",
+            subcategory="{course}",
+        ),
     params:
         c=config["course"],
     conda:

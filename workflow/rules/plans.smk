@@ -14,7 +14,7 @@ rule plan:
     params:
         model=lambda wc: model_param_args(wc.weather),
         optimizer=optimizer_args(),
-    threads: 2
+    threads: 1
     conda:
         "../envs/ttpace.yaml"
     log:

@@ -7,7 +7,7 @@ rule race_plan:
         course="results/courses/{course}.parquet",
         segments="results/courses/{course}.segments.csv",
         plan=f"results/plans/{{rider}}/{{course}}/{RACE_PLAN_WEATHER}.csv",
-        study="results/studies/{rider}/{course}/summary.json",
+        study="results/studies/{rider}/{course}/missed-targets.json",
         card=rider_card,
     output:
         report(

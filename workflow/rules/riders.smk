@@ -26,7 +26,11 @@ rule riders_report:
             caption="../report/riders.rst",
             category="Riders",
         ),
-        table=multiext("results/report/tables/rider-models", ".csv", ".md"),
+        table=report(
+            multiext("results/report/tables/rider-models", ".csv", ".md"),
+            caption="../report/rider_models.rst",
+            category="Riders",
+        ),
     conda:
         "../envs/ttpace.yaml"
     log:

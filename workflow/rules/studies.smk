@@ -2,7 +2,7 @@
 # with missed targets; the plans drawn together; the tree search's convergence.
 
 
-rule study:
+rule wind_grid:
     input:
         course="results/courses/{course}.parquet",
         segments="results/courses/{course}.segments.csv",
@@ -13,39 +13,95 @@ rule study:
             weather=weathers_for(wc.course),
         ),
     output:
-        summary="results/studies/{rider}/{course}/summary.json",
-        tables=multiext(
-            "results/studies/{rider}/{course}/",
-            "wind-grid.parquet",
-            "random-winds.parquet",
-            "missed-targets.parquet",
-            "rain.csv",
-        ),
-        figures=expand(
-            "results/report/figures/{kind}-{{rider}}-{{course}}.{ext}",
-            kind=["wind-grid", "random-winds", "missed-targets"],
-            ext=["png", "svg"],
+        table="results/studies/{rider}/{course}/wind-grid.parquet",
+        summary="results/studies/{rider}/{course}/wind-grid.json",
+        figure=report(
+            multiext("results/report/figures/wind-grid-{rider}-{course}", ".png", ".svg"),
+            caption="../report/wind_grid.rst",
+            category="Studies",
+            subcategory="wind",
         ),
     params:
-        s=config["studies"],
-        stretch=study_stretch_arg(),
-        speeds=",".join(str(v) for v in config["studies"]["wind_grid"]["speeds_mps"]),
-    threads: 2
+        kind="wind-grid",
+        options=study_options(),
+    threads: 1
     conda:
         "../envs/ttpace.yaml"
     log:
-        "results/logs/study/{rider}/{course}.log",
+        "results/logs/wind_grid/{rider}/{course}.log",
     benchmark:
-        "results/benchmarks/study/{rider}/{course}.tsv"
+        "results/benchmarks/wind_grid/{rider}/{course}.tsv"
     shell:
-        "NUMBA_NUM_THREADS={threads} ttpace study --course {input.course} --segments {input.segments}"
-        " --rider {input.rider} --rider-card {input.card} --plans {input.plans}"
-        " --speeds {params.speeds} --directions {params.s[wind_grid][directions]}"
-        " --random-winds {params.s[random_winds]} --missed {params.s[missed_targets][races]}"
-        " --sd-fraction {params.s[missed_targets][sd_fraction]} {params.stretch}"
-        " --seed {params.s[seed]} --name {wildcards.rider}-{wildcards.course}"
-        " --outdir results/studies/{wildcards.rider}/{wildcards.course}"
-        " --figures results/report/figures > {log} 2>&1"
+        "NUMBA_NUM_THREADS={threads} ttpace study {params.kind} --course {input.course}"
+        " --segments {input.segments} --rider {input.rider} --rider-card {input.card}"
+        " --plans {input.plans} {params.options} --name {wildcards.rider}-{wildcards.course}"
+        " -o {output.table} --figure results/report/figures/{params.kind}-{wildcards.rider}-{wildcards.course}"
+        " > {log} 2>&1"
+
+
+use rule wind_grid as random_winds with:
+    output:
+        table="results/studies/{rider}/{course}/random-winds.parquet",
+        summary="results/studies/{rider}/{course}/random-winds.json",
+        figure=report(
+            multiext("results/report/figures/random-winds-{rider}-{course}", ".png", ".svg"),
+            caption="../report/random_winds.rst",
+            category="Studies",
+            subcategory="wind",
+        ),
+    params:
+        kind="random-winds",
+        options=study_options(),
+    log:
+        "results/logs/random_winds/{rider}/{course}.log",
+    benchmark:
+        "results/benchmarks/random_winds/{rider}/{course}.tsv"
+
+
+use rule wind_grid as missed_targets with:
+    output:
+        table="results/studies/{rider}/{course}/missed-targets.parquet",
+        summary="results/studies/{rider}/{course}/missed-targets.json",
+        figure=report(
+            multiext("results/report/figures/missed-targets-{rider}-{course}", ".png", ".svg"),
+            caption="../report/missed_targets.rst",
+            category="Studies",
+            subcategory="missed targets",
+        ),
+    params:
+        kind="missed-targets",
+        options=study_options(),
+    log:
+        "results/logs/missed_targets/{rider}/{course}.log",
+    benchmark:
+        "results/benchmarks/missed_targets/{rider}/{course}.tsv"
+
+
+rule rain_table:
+    input:
+        course="results/courses/{course}.parquet",
+        segments="results/courses/{course}.segments.csv",
+        rider="results/riders/{rider}.json",
+        card=rider_card,
+        plans=lambda wc: expand(
+            "results/plans/{{rider}}/{{course}}/{weather}.csv",
+            weather=weathers_for(wc.course),
+        ),
+    output:
+        table="results/studies/{rider}/{course}/rain.csv",
+        summary="results/studies/{rider}/{course}/rain.json",
+    params:
+        options=study_options(),
+    conda:
+        "../envs/ttpace.yaml"
+    log:
+        "results/logs/rain_table/{rider}/{course}.log",
+    benchmark:
+        "results/benchmarks/rain_table/{rider}/{course}.tsv"
+    shell:
+        "ttpace study rain --course {input.course} --segments {input.segments} --rider {input.rider}"
+        " --rider-card {input.card} --plans {input.plans} {params.options}"
+        " --name {wildcards.rider}-{wildcards.course} -o {output.table} > {log} 2>&1"
 
 
 rule strategies_figure:
@@ -94,6 +150,7 @@ rule convergence:
         model=model_param_args("calm" if "calm" in WEATHER else None),
         ns=",".join(str(n) for n in config["studies"]["convergence"]["n"]),
         o=config["optimizer"],
+        name=CONVERGENCE_COURSE,
     threads: 2
     conda:
         "../envs/ttpace.yaml"
@@ -106,6 +163,6 @@ rule convergence:
         " --segments {input.segments} --rider {input.rider} --rider-card {input.card} {params.model}"
         " --ns {params.ns} --k {params.o[tree][k]} --seed {params.o[seed]}"
         " --level-count {params.o[levels][count]} --low-cp-fraction {params.o[levels][low_cp_fraction]}"
-        " --high-cp-fraction {params.o[levels][high_cp_fraction]} --name {CONVERGENCE_COURSE}"
+        " --high-cp-fraction {params.o[levels][high_cp_fraction]} --name {params.name}"
         " -o {output.data} --table results/report/tables/convergence"
         " --figure results/report/figures/convergence > {log} 2>&1"
