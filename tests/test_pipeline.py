@@ -135,6 +135,7 @@ def test_killed_run_resumes_to_the_same_results(repo_copy, tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)  # mid-way: after the first plan, before the studies
     proc.wait()
     assert not (d / "results/report/index.html").exists()
+    snakemake(d, "--unlock")  # a killed Snakemake leaves its lock behind
     snakemake(d, "--rerun-incomplete")
     for f in sorted((repo_copy / "results" / "plans" / "ganna" / "demo-park-loop").glob("*.csv")):
         assert (d / f.relative_to(repo_copy)).read_text() == f.read_text(), f.name

@@ -395,6 +395,12 @@ def _add_model_args(p):
                    help="override a model parameter (repeatable): " + ", ".join(_param_names()))
 
 
+def _add_level_args(p):
+    p.add_argument("--level-count", type=int, default=10, help="number of discrete power levels")
+    p.add_argument("--low-cp-fraction", type=float, default=0.8, help="lowest level / CP")
+    p.add_argument("--high-cp-fraction", type=float, default=1.35, help="highest level / CP")
+
+
 def _param_names():
     from .physics import PARAM_NAMES
 
@@ -449,9 +455,7 @@ def build_parser():
     o.add_argument("--method", choices=["tree", "best"], default="best",
                    help="tree: the paper's tree search; best: DP over the levels, then continuous refinement")
     o.add_argument("--levels", help="comma-separated power levels [W] (default: from the fractions of CP)")
-    o.add_argument("--level-count", type=int, default=10)
-    o.add_argument("--low-cp-fraction", type=float, default=0.8)
-    o.add_argument("--high-cp-fraction", type=float, default=1.35)
+    _add_level_args(o)
     o.add_argument("--n", type=int, default=1000, help="tree search: random completions per level")
     o.add_argument("--k", type=int, default=10, help="tree search: score = k-th best completion")
     o.add_argument("--seed", type=int, default=0)
@@ -490,9 +494,7 @@ def build_parser():
     cv.add_argument("--ns", default="100,300,1000,3000")
     cv.add_argument("--k", type=int, default=10)
     cv.add_argument("--seed", type=int, default=0)
-    cv.add_argument("--level-count", type=int, default=10)
-    cv.add_argument("--low-cp-fraction", type=float, default=0.8)
-    cv.add_argument("--high-cp-fraction", type=float, default=1.35)
+    _add_level_args(cv)
     cv.add_argument("--name", required=True)
     cv.add_argument("-o", "--output", required=True)
     cv.add_argument("--table", required=True)

@@ -13,10 +13,12 @@ Every finishing time reported is the simulator's time for the plan returned.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from .simulate import RaceModel, RaceState
 
@@ -34,6 +36,11 @@ class Plan:
 def power_levels(cp_w, count=10, low_cp_fraction=0.8, high_cp_fraction=1.35):
     """Evenly spaced discrete power levels between two fractions of CP [W]."""
     return np.linspace(low_cp_fraction * cp_w, high_cp_fraction * cp_w, count)
+
+
+def _progress(n, what):
+    """A progress bar when run by hand; silent when stderr is a log file (Snakemake)."""
+    return tqdm(range(n), desc=what, unit="segment", leave=False, disable=not sys.stderr.isatty())
 
 
 def _finish(model: RaceModel, powers) -> float:
@@ -60,7 +67,7 @@ def tree_search(model: RaceModel, levels, n=1000, k=10, rng=None) -> Plan:
     chosen = np.empty(n_seg)
     state = model.initial_state(1)
     history = []
-    for i in range(n_seg):
+    for i in _progress(n_seg, "tree search"):
         trial = RaceState(*(np.repeat(a, n_lv) for a in state._arrays()))
         model.advance(trial, levels[:, None], i, i + 1)
         if i + 1 < n_seg:
@@ -109,7 +116,7 @@ def dynamic_programming(model: RaceModel, levels, max_labels=1000, energy_bins=4
     state = model.initial_state(1)
     paths = np.empty((1, 0), dtype=np.int64)
     capped = 0
-    for i in range(model.n_segments):
+    for i in _progress(model.n_segments, "dynamic programming"):
         m = state.v.size
         trial = state.take(np.repeat(np.arange(m), n_lv))
         model.advance(trial, np.tile(levels, m)[:, None], i, i + 1)

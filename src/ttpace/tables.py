@@ -21,7 +21,7 @@ def write_parquet(df: pd.DataFrame, path, meta: dict) -> None:
         pq.write_table(table, tmp)
 
 
-def write_csv_md(df: pd.DataFrame, stem, floatfmt=".4g") -> None:
+def write_csv_md(df: pd.DataFrame, stem, floatfmt=".6g") -> None:
     """``stem.csv`` and ``stem.md`` (blank cells for missing values)."""
     stem = Path(stem)
     with atomic_output(stem.with_suffix(".csv")) as tmp:

@@ -1,4 +1,5 @@
 # Helpers shared by the rules: what courses, riders and weathers the run covers.
+import os
 import re
 
 from ttpace.course import discover_courses
@@ -20,6 +21,20 @@ COURSE_FILES = _select(discover_courses(config["tracks_dirs"]), config["courses"
 COURSES = list(COURSE_FILES)
 RIDER_CARDS = _select(discover_riders(config["riders_dir"]), config["riders"], "riders")
 RIDERS = list(RIDER_CARDS)
+
+SHARED_DATA = os.environ.get("TTPACE_SHARED_DATA") or config["shared_data"]
+
+_conv = config["studies"]["convergence"]
+_shared_courses = discover_courses([os.path.join(SHARED_DATA, "courses")])
+if _conv["course"] in COURSE_FILES:
+    CONVERGENCE_COURSE = _conv["course"]
+elif _conv["course"] in _shared_courses:
+    # The real course when the reference data is there, gridded for this study only.
+    CONVERGENCE_COURSE = _conv["course"]
+    COURSE_FILES[CONVERGENCE_COURSE] = _shared_courses[CONVERGENCE_COURSE]
+else:
+    CONVERGENCE_COURSE = _conv["fallback_course"]
+CONVERGENCE_RIDER = _conv["rider"]
 
 
 def rider_card(wildcards):
@@ -52,7 +67,7 @@ def _one_of(names):
 
 # Names contain dashes, so file patterns like strategy-{course}-{weather} need the lists.
 wildcard_constraints:
-    course=_one_of(COURSES),
+    course=_one_of(COURSE_FILES),
     rider=_one_of(RIDERS),
     weather=_one_of(WEATHER),
 
@@ -107,11 +122,6 @@ def study_stretch_arg():
     return "" if stretch is None else f"--stretch {stretch[0]},{stretch[1]}"
 
 
-_conv = config["studies"]["convergence"]
-CONVERGENCE_COURSE = (
-    _conv["course"] if _conv["course"] in COURSE_FILES else _conv["fallback_course"]
-)
-CONVERGENCE_RIDER = _conv["rider"]
 
 
 STUDY_KINDS = ["wind-grid", "random-winds", "rain", "missed-targets"]

@@ -67,7 +67,7 @@ rule validation:
             category="Validation",
         ),
     params:
-        shared=config["shared_data"],
+        shared=SHARED_DATA,
         riders_dir=config["riders_dir"],
     threads: 2
     conda:
