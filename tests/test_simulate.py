@@ -205,8 +205,12 @@ def test_cli_json(built, capsys):
     assert paper["params"]["physics"] == "paper" and paper["finish_time_s"] != out["finish_time_s"]
     plan = built / "plan.csv"
     pd.DataFrame({"segment_id": out["segment_ids"], "power_w": 420.0}).to_csv(plan, index=False)
-    assert cli(args[:-3] + ["--plan", str(plan), "--json"]) == 0
+    trace = built / "trace.csv"
+    assert cli(args[:-3] + ["--plan", str(plan), "--json", "--trace", str(trace)]) == 0
     assert json.loads(capsys.readouterr().out)["finish_time_s"] == out["finish_time_s"]
+    tr = pd.read_csv(trace)
+    assert list(tr.columns) == ["distance_m", "time_s", "speed_mps", "power_w", "energy", "segment_id"]
+    assert tr["time_s"].iloc[-1] == pytest.approx(out["finish_time_s"], rel=1e-6)  # CSV keeps 6 digits
 
 
 @pytest.mark.parametrize("bad, message", [

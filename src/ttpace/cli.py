@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 import logging
 import sys
+from dataclasses import replace
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, atomic_output
 
 log = logging.getLogger("ttpace")
 
@@ -25,7 +25,6 @@ def _course(args):
     out = Path(args.output)
     seg_path = Path(args.segments) if args.segments else out.with_name(out.name.replace(".parquet", "") + ".segments.csv")
     C.write_course(course, meta, out)
-    from .errors import atomic_output
     with atomic_output(seg_path) as tmp:
         segments.to_csv(tmp, index=False, float_format="%.10g")
     if args.figures:
@@ -40,7 +39,8 @@ def _course(args):
 
 
 def _fit(args):
-    from .rider import fit_rider, write_json
+    from .rider import fit_rider
+    from .tables import write_json
 
     card = args.card
     if card is None:
@@ -111,8 +111,6 @@ def _simulate(args):
 
     out["params"] = asdict(model.params)
     if args.trace:
-        from .errors import atomic_output
-
         with atomic_output(args.trace) as tmp:
             model.trace(powers[0]).to_csv(tmp, index=False, float_format="%.6g")
     if args.json:
@@ -127,9 +125,8 @@ def _optimize(args):
     from dataclasses import asdict
 
     from .course import sha256_of
-    from .errors import atomic_output
     from .optimize import optimise, plan_table, power_levels
-    from .rider import write_json
+    from .tables import write_json
     from .simulate import default_segments_path, load_model
     from .tables import write_parquet
 
@@ -182,8 +179,7 @@ def _study(args):
 
     from . import physics as ph
     from . import plots, studies
-    from .errors import atomic_output
-    from .rider import write_json
+    from .tables import write_json
     from .simulate import load_model
     from .tables import write_parquet
 
@@ -376,7 +372,6 @@ def _studies_tables(args):
 
 
 def _report_index(args):
-    from .errors import atomic_output
     from .report import index_page
 
     md, page = index_page(Path(args.report_dir), [Path(t) for t in args.tables])

@@ -14,7 +14,7 @@ import yaml
 
 from . import power_models as pm
 from .course import sha256_of
-from .errors import InputError, atomic_output
+from .errors import InputError
 
 CARD_KEYS = {"name", "sex", "mass_kg", "bike_mass_kg", "cda_m2", "crr", "note", "fit"}
 CARD_REQUIRED = ("name", "mass_kg", "bike_mass_kg", "cda_m2")
@@ -213,11 +213,6 @@ def fit_rider(mmp_path, card_path=None) -> dict:
         result["fit_note"] = card.fit_note
     result["points"] = mmp[["duration_s", "power_w"]].to_dict(orient="list")
     return result
-
-
-def write_json(obj, path):
-    with atomic_output(path) as tmp:
-        Path(tmp).write_text(json.dumps(obj, indent=2) + "\n")
 
 
 def read_fitted(path) -> dict:

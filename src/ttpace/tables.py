@@ -21,6 +21,11 @@ def write_parquet(df: pd.DataFrame, path, meta: dict) -> None:
         pq.write_table(table, tmp)
 
 
+def write_json(obj, path) -> None:
+    with atomic_output(path) as tmp:
+        Path(tmp).write_text(json.dumps(obj, indent=2) + "\n")
+
+
 def write_csv_md(df: pd.DataFrame, stem, floatfmt=".6g") -> None:
     """``stem.csv`` and ``stem.md`` (blank cells for missing values)."""
     stem = Path(stem)
