@@ -135,7 +135,11 @@ def test_cli_writes_plan_and_summary(tmp_path):
             "--levels", "350,400,450,500", "--seed", "7", "-o", str(out)]
     assert cli(args) == 0
     plan = pd.read_csv(out)
-    assert list(plan.columns) == ["segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"]
+    assert list(plan.columns) == ["segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end",
+                                  "empty_at_m"]
+    emptied = plan["empty_at_m"].dropna()
+    for seg_id, at in emptied.items():  # where the energy runs out lies inside that segment
+        assert plan.loc[seg_id, "start_m"] <= at <= plan.loc[seg_id, "end_m"]
     summary = json.loads(out.with_suffix(".json").read_text())
     assert summary["finish_time_s"] == pytest.approx(plan["split_time_s"].iloc[-1])
     assert summary["seed"] == 7 and summary["settings"]["n"] == 30 and summary["levels_w"] == [350, 400, 450, 500]
@@ -157,3 +161,17 @@ def test_cli_bad_levels(tmp_path, capsys):
     rc = cli(["optimize", "--course", str(tmp_path / "c.parquet"), "--rider", str(tmp_path / "r.json"),
               "--rider-card", "data/riders/vanderpoel.yaml", "--levels", "300,abc", "-o", str(tmp_path / "p.csv")])
     assert rc == 2 and "--levels" in capsys.readouterr().err and not (tmp_path / "p.csv").exists()
+
+
+def test_plan_table_says_where_the_energy_runs_out():
+    from ttpace.optimize import Plan, plan_table
+
+    model, rider = small_model("hills-tt-calm")
+    p = np.array([700.0, 700.0, 300.0, 420.0, 420.0])  # 700 W empties E within the first 2 km
+    table = plan_table(model, Plan(p, 0.0, "hand", 0.0))
+    trace = model.trace(p)
+    first_empty = trace.loc[trace["energy"] <= 0, "distance_m"].iloc[0]
+    row = table[table["empty_at_m"].notna()].iloc[0]
+    assert row["empty_at_m"] == first_empty
+    assert row["start_m"] <= first_empty <= row["end_m"]
+    assert table["split_time_s"].iloc[-1] == model.simulate(p[None]).finish_time_s[0]

@@ -153,6 +153,7 @@ def _optimize(args):
                    (("course", args.course), ("segments", seg_path), ("rider", args.rider),
                     ("rider_card", args.rider_card)) if f},
         "min_energy": float(table["energy_end"].min()),
+        "cp_w": model.cp_w,
     }
     with atomic_output(out) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g")

@@ -224,14 +224,24 @@ def held_to_cp_when_empty(model: RaceModel, plan: Plan) -> Plan:
 
 
 def plan_table(model: RaceModel, plan: Plan):
-    """The plan as the rider rides it: power, split and energy at every segment end."""
-    trace = model.trace(plan.power_w)
-    last = trace.groupby("segment_id").tail(1)
-    seg = model.segments
+    """The plan as the rider rides it: power, split and energy at every segment end.
+
+    ``empty_at_m`` is where the rider's energy runs out inside a segment (NaN where it
+    does not): from there the rider holds CP, whatever the plan says.
+    """
     import pandas as pd
 
+    trace = model.trace(plan.power_w)
+    last = trace.groupby("segment_id").tail(1)
+    empty = trace[trace["energy"] <= 0.0].groupby("segment_id")["distance_m"].first()
+    seg = model.segments
+    ids = seg["segment_id"].astype(int).to_numpy()
+    start_energy = np.concatenate([[1.0], last["energy"].to_numpy()[:-1]])
+    empty_at = np.array([empty.get(i, np.nan) for i in ids])
+    empty_at[start_energy <= 0.0] = np.nan  # empty from the start: the plan already says CP there
     return pd.DataFrame({
-        "segment_id": seg["segment_id"].astype(int).to_numpy(),
+        "segment_id": ids,
         "start_m": seg["start_m"].to_numpy(float), "end_m": seg["end_m"].to_numpy(float),
         "power_w": np.round(plan.power_w, 1),
-        "split_time_s": last["time_s"].to_numpy(), "energy_end": last["energy"].to_numpy()})
+        "split_time_s": last["time_s"].to_numpy(), "energy_end": last["energy"].to_numpy(),
+        "empty_at_m": empty_at})

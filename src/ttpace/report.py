@@ -89,11 +89,19 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     ax_tab = fig.add_subplot(gs[2, :])
     ax_tab.axis("off")
     tops = set(climb_tops(plan, course))
-    rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", f"{r.power_w:.0f}",
+    cp = summary.get("cp_w")
+
+    def power_text(r):
+        empty = getattr(r, "empty_at_m", np.nan)
+        if np.isfinite(empty) and cp:  # energy runs out inside the segment: CP from there
+            return f"{r.power_w:.0f}, {cp:.0f} from km {empty / 1000:.1f}"
+        return f"{r.power_w:.0f}"
+
+    rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", power_text(r),
              _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
     table = ax_tab.table(cellText=rows, colLabels=["seg", "km", "W", "split at end"], loc="upper center",
-                         cellLoc="center", colWidths=[0.1, 0.3, 0.15, 0.35])
+                         cellLoc="center", colWidths=[0.08, 0.22, 0.35, 0.3])
     table.auto_set_font_size(False)
     size = 13 if len(rows) <= 20 else (10 if len(rows) <= 32 else 8)
     table.set_fontsize(size)
