@@ -8,6 +8,7 @@ riders_dir: data/riders
 # Narrow the run; empty means every course / rider found.
 courses: []
 riders: []
+weathers: []
 
 course:
   grid_step_m: 10

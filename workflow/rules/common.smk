@@ -17,7 +17,9 @@ def _select(found, wanted, what):
     return {k: v for k, v in found.items() if k in wanted}
 
 
-COURSE_FILES = _select(discover_courses(config["tracks_dirs"]), config["courses"], "courses")
+COURSE_FILES = _select(
+    discover_courses(config["tracks_dirs"]), config["courses"], "courses"
+)
 COURSES = list(COURSE_FILES)
 RIDER_CARDS = _select(discover_riders(config["riders_dir"]), config["riders"], "riders")
 RIDERS = list(RIDER_CARDS)
@@ -58,7 +60,7 @@ def course_figures():
     )
 
 
-WEATHER = config["weather"]
+WEATHER = _select(config["weather"], config["weathers"], "weathers")
 
 
 def _one_of(names):
@@ -122,14 +124,15 @@ def study_stretch_arg():
     return "" if stretch is None else f"--stretch {stretch[0]},{stretch[1]}"
 
 
-
-
 STUDY_KINDS = ["wind-grid", "random-winds", "rain", "missed-targets"]
 
 
 def study_files():
     return [
-        f"results/studies/{r}/{c}/{k}.json" for r in RIDERS for c in COURSES for k in STUDY_KINDS
+        f"results/studies/{r}/{c}/{k}.json"
+        for r in RIDERS
+        for c in COURSES
+        for k in STUDY_KINDS
     ]
 
 
@@ -146,14 +149,19 @@ def study_options():
 
 def strategy_figures():
     return [
-        f"results/report/figures/strategy-{c}-{w}.png" for c in COURSES for w in weathers_for(c)
+        f"results/report/figures/strategy-{c}-{w}.png"
+        for c in COURSES
+        for w in weathers_for(c)
     ]
 
 
 def convergence_files():
     if CONVERGENCE_COURSE not in COURSE_FILES or CONVERGENCE_RIDER not in RIDER_CARDS:
         return []
-    return ["results/report/figures/convergence.png", "results/report/tables/convergence.md"]
+    return [
+        "results/report/figures/convergence.png",
+        "results/report/tables/convergence.md",
+    ]
 
 
 RACE_PLAN_WEATHER = config["report"]["race_plan_weather"]
@@ -192,7 +200,13 @@ def figure_targets():
 def table_targets():
     return [
         f"results/report/tables/{t}.md"
-        for t in ("rider-models", "rain", "missed-targets", "random-winds", "validation")
+        for t in (
+            "rider-models",
+            "rain",
+            "missed-targets",
+            "random-winds",
+            "validation",
+        )
     ] + [f for f in convergence_files() if f.endswith(".md")]
 
 
@@ -201,7 +215,10 @@ def all_targets():
         expand("results/courses/{course}.parquet", course=COURSES)
         + course_figures()
         + expand("results/riders/{rider}.json", rider=RIDERS)
-        + ["results/report/figures/riders-power-duration.png", "results/report/tables/rider-models.md"]
+        + [
+            "results/report/figures/riders-power-duration.png",
+            "results/report/tables/rider-models.md",
+        ]
         + plan_files()
         + study_files()
         + strategy_figures()

@@ -21,14 +21,14 @@ rule course:
             category="Courses",
             subcategory="{course}",
         ),
-    params:
-        c=config["course"],
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/course/{course}.log",
     benchmark:
         "results/benchmarks/course/{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    params:
+        c=config["course"],
     shell:
         "ttpace course {input:q} -o {output.course} --segments {output.segments}"
         " --figures results/report/figures --name {wildcards.course}"

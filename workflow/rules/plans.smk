@@ -11,16 +11,16 @@ rule plan:
         plan="results/plans/{rider}/{course}/{weather}.csv",
         summary="results/plans/{rider}/{course}/{weather}.json",
         trace="results/plans/{rider}/{course}/{weather}.trace.parquet",
-    params:
-        model=lambda wc: model_param_args(wc.weather),
-        optimizer=optimizer_args(),
-    threads: 1
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/plan/{rider}/{course}/{weather}.log",
     benchmark:
         "results/benchmarks/plan/{rider}/{course}/{weather}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 1
+    params:
+        model=lambda wc: model_param_args(wc.weather),
+        optimizer=optimizer_args(),
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace optimize --course {input.course} --segments {input.segments}"
         " --rider {input.rider} --rider-card {input.card} {params.model} {params.optimizer}"

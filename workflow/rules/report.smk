@@ -11,17 +11,19 @@ rule race_plan:
         card=rider_card,
     output:
         report(
-            multiext("results/report/race-plans/race-plan-{rider}-{course}", ".png", ".pdf"),
+            multiext(
+                "results/report/race-plans/race-plan-{rider}-{course}", ".png", ".pdf"
+            ),
             caption="../report/race_plan.rst",
             category="Race plans",
             subcategory="{rider}",
         ),
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/race_plan/{rider}-{course}.log",
     benchmark:
         "results/benchmarks/race_plan/{rider}-{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace race-plan --course {input.course} --segments {input.segments} --plan {input.plan}"
         " --study {input.study} --rider-card {input.card} --course-name {wildcards.course}"
@@ -42,12 +44,12 @@ rule studies_tables:
             caption="../report/studies.rst",
             category="Studies",
         ),
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/studies_tables.log",
     benchmark:
         "results/benchmarks/studies_tables.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace studies-tables {input} --outdir results/report/tables > {log} 2>&1"
 
@@ -66,16 +68,16 @@ rule validation:
             caption="../report/validation.rst",
             category="Validation",
         ),
-    params:
-        shared=SHARED_DATA,
-        riders_dir=config["riders_dir"],
-    threads: 2
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/validation.log",
     benchmark:
         "results/benchmarks/validation.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 2
+    params:
+        shared=SHARED_DATA,
+        riders_dir=config["riders_dir"],
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace validate --shared {params.shared} --fits results/riders"
         " --riders-dir {params.riders_dir} --table results/report/tables/validation"
@@ -88,12 +90,16 @@ rule report_index:
         tables=table_targets(),
     output:
         md="results/report/index.md",
-        html=report("results/report/index.html", caption="../report/index.rst", category="Report"),
-    conda:
-        "../envs/ttpace.yaml"
+        html=report(
+            "results/report/index.html",
+            caption="../report/index.rst",
+            category="Report",
+        ),
     log:
         "results/logs/report_index.log",
     benchmark:
         "results/benchmarks/report_index.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace report-index --report-dir results/report --tables {input.tables} > {log} 2>&1"

@@ -7,12 +7,12 @@ rule fit_rider:
         card=rider_card,
     output:
         "results/riders/{rider}.json",
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/fit_rider/{rider}.log",
     benchmark:
         "results/benchmarks/fit_rider/{rider}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace fit {input.mmp} --card {input.card} -o {output} > {log} 2>&1"
 
@@ -31,12 +31,12 @@ rule riders_report:
             caption="../report/rider_models.rst",
             category="Riders",
         ),
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/riders_report.log",
     benchmark:
         "results/benchmarks/riders_report.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace riders-report {input} --figure results/report/figures/riders-power-duration"
         " --table results/report/tables/rider-models > {log} 2>&1"

@@ -16,21 +16,23 @@ rule wind_grid:
         table="results/studies/{rider}/{course}/wind-grid.parquet",
         summary="results/studies/{rider}/{course}/wind-grid.json",
         figure=report(
-            multiext("results/report/figures/wind-grid-{rider}-{course}", ".png", ".svg"),
+            multiext(
+                "results/report/figures/wind-grid-{rider}-{course}", ".png", ".svg"
+            ),
             caption="../report/wind_grid.rst",
             category="Studies",
             subcategory="wind",
         ),
-    params:
-        kind="wind-grid",
-        options=study_options(),
-    threads: 1
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/wind_grid/{rider}/{course}.log",
     benchmark:
         "results/benchmarks/wind_grid/{rider}/{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 1
+    params:
+        kind="wind-grid",
+        options=study_options(),
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace study {params.kind} --course {input.course}"
         " --segments {input.segments} --rider {input.rider} --rider-card {input.card}"
@@ -44,18 +46,20 @@ use rule wind_grid as random_winds with:
         table="results/studies/{rider}/{course}/random-winds.parquet",
         summary="results/studies/{rider}/{course}/random-winds.json",
         figure=report(
-            multiext("results/report/figures/random-winds-{rider}-{course}", ".png", ".svg"),
+            multiext(
+                "results/report/figures/random-winds-{rider}-{course}", ".png", ".svg"
+            ),
             caption="../report/random_winds.rst",
             category="Studies",
             subcategory="wind",
         ),
-    params:
-        kind="random-winds",
-        options=study_options(),
     log:
         "results/logs/random_winds/{rider}/{course}.log",
     benchmark:
         "results/benchmarks/random_winds/{rider}/{course}.tsv"
+    params:
+        kind="random-winds",
+        options=study_options(),
 
 
 use rule wind_grid as missed_targets with:
@@ -63,18 +67,22 @@ use rule wind_grid as missed_targets with:
         table="results/studies/{rider}/{course}/missed-targets.parquet",
         summary="results/studies/{rider}/{course}/missed-targets.json",
         figure=report(
-            multiext("results/report/figures/missed-targets-{rider}-{course}", ".png", ".svg"),
+            multiext(
+                "results/report/figures/missed-targets-{rider}-{course}",
+                ".png",
+                ".svg",
+            ),
             caption="../report/missed_targets.rst",
             category="Studies",
             subcategory="missed targets",
         ),
-    params:
-        kind="missed-targets",
-        options=study_options(),
     log:
         "results/logs/missed_targets/{rider}/{course}.log",
     benchmark:
         "results/benchmarks/missed_targets/{rider}/{course}.tsv"
+    params:
+        kind="missed-targets",
+        options=study_options(),
 
 
 rule rain_table:
@@ -90,14 +98,14 @@ rule rain_table:
     output:
         table="results/studies/{rider}/{course}/rain.csv",
         summary="results/studies/{rider}/{course}/rain.json",
-    params:
-        options=study_options(),
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/rain_table/{rider}/{course}.log",
     benchmark:
         "results/benchmarks/rain_table/{rider}/{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    params:
+        options=study_options(),
     shell:
         "ttpace study rain --course {input.course} --segments {input.segments} --rider {input.rider}"
         " --rider-card {input.card} --plans {input.plans} {params.options}"
@@ -108,20 +116,24 @@ rule strategies_figure:
     input:
         course="results/courses/{course}.parquet",
         plans=expand("results/plans/{rider}/{{course}}/{{weather}}.csv", rider=RIDERS),
-        traces=expand("results/plans/{rider}/{{course}}/{{weather}}.trace.parquet", rider=RIDERS),
+        traces=expand(
+            "results/plans/{rider}/{{course}}/{{weather}}.trace.parquet", rider=RIDERS
+        ),
     output:
         report(
-            multiext("results/report/figures/strategy-{course}-{weather}", ".png", ".svg"),
+            multiext(
+                "results/report/figures/strategy-{course}-{weather}", ".png", ".svg"
+            ),
             caption="../report/strategy.rst",
             category="Plans",
             subcategory="{course}",
         ),
-    conda:
-        "../envs/ttpace.yaml"
     log:
         "results/logs/strategies_figure/{course}-{weather}.log",
     benchmark:
         "results/benchmarks/strategies_figure/{course}-{weather}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
     shell:
         "ttpace plot-strategies --course {input.course} --plans {input.plans} --name {wildcards.course}"
         " --weather {wildcards.weather}"
@@ -146,18 +158,18 @@ rule convergence:
             caption="../report/convergence.rst",
             category="Optimiser",
         ),
+    log:
+        "results/logs/convergence.log",
+    benchmark:
+        "results/benchmarks/convergence.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 2
     params:
         model=model_param_args("calm" if "calm" in WEATHER else None),
         ns=",".join(str(n) for n in config["studies"]["convergence"]["n"]),
         o=config["optimizer"],
         name=CONVERGENCE_COURSE,
-    threads: 2
-    conda:
-        "../envs/ttpace.yaml"
-    log:
-        "results/logs/convergence.log",
-    benchmark:
-        "results/benchmarks/convergence.tsv"
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace convergence --course {input.course}"
         " --segments {input.segments} --rider {input.rider} --rider-card {input.card} {params.model}"

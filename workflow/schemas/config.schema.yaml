@@ -22,6 +22,11 @@ properties:
     type: array
     items: {type: string}
     default: []
+  weathers:
+    description: Weather scenario names to run (keys of `weather`); empty runs every scenario.
+    type: array
+    items: {type: string}
+    default: []
   course:
     description: How courses are gridded and segmented.
     type: object
