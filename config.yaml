@@ -45,6 +45,7 @@ studies:
     course: tokyo2020-men-itt
     fallback_course: demo-hilly-loop
     n: [100, 300, 1000, 3000]
+    repeats: 3
 
 report:
   race_plan_weather: calm

@@ -288,7 +288,8 @@ def _convergence(args):
 
     model = load_model(args.course, args.rider, args.rider_card, args.segments, _model_params(args))
     levels = power_levels(model.cp_w, args.level_count, args.low_cp_fraction, args.high_cp_fraction)
-    df = studies.convergence(model, levels, [int(x) for x in args.ns.split(",")], args.k, args.seed)
+    df = studies.convergence(model, levels, [int(x) for x in args.ns.split(",")], args.k, args.seed,
+                             repeats=args.repeats)
     write_parquet(df, Path(args.output), {"course": args.course, "rider": args.rider, "seed": args.seed,
                                           "levels_w": levels.tolist(), "k": args.k})
     write_csv_md(df, Path(args.table))
@@ -489,6 +490,7 @@ def build_parser():
     _add_model_args(cv)
     cv.add_argument("--ns", default="100,300,1000,3000")
     cv.add_argument("--k", type=int, default=10)
+    cv.add_argument("--repeats", type=int, default=3, help="tree searches per n, seeds seed, seed+1, ...")
     cv.add_argument("--seed", type=int, default=0)
     _add_level_args(cv)
     cv.add_argument("--name", required=True)

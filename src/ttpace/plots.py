@@ -166,9 +166,11 @@ def distributions(samples: dict, xlabel, title, reference: dict | None = None):
 
 def convergence(df, name):
     fig, ax = plt.subplots(figsize=(7, 4))
-    tree = df[df["method"] == "tree"].groupby("n").agg(t=("finish_time_s", "mean"), w=("wall_time_s", "mean"))
+    runs = df[df["method"] == "tree"]
+    tree = runs.groupby("n").agg(t=("finish_time_s", "mean"), w=("wall_time_s", "mean"))
     best = df[df["method"] == "best"].iloc[0]
-    ax.semilogx(tree.index, tree["t"], "o-", label="tree search (paper)")
+    ax.scatter(runs["n"], runs["finish_time_s"], s=12, color="C0", alpha=0.5, label="one tree search (seed)")
+    ax.semilogx(tree.index, tree["t"], "o-", color="C0", label="tree search (paper), mean over seeds")
     ax.axhline(best["finish_time_s"], color="C1", ls="--",
                label=f"DP + refinement: {best['finish_time_s']:.1f} s in {best['wall_time_s']:.1f} s")
     for n, row in tree.iterrows():

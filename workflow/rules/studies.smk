@@ -168,12 +168,13 @@ rule convergence:
     params:
         model=model_param_args("calm" if "calm" in WEATHER else None),
         ns=",".join(str(n) for n in config["studies"]["convergence"]["n"]),
+        repeats=config["studies"]["convergence"]["repeats"],
         o=config["optimizer"],
         name=CONVERGENCE_COURSE,
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace convergence --course {input.course}"
         " --segments {input.segments} --rider {input.rider} --rider-card {input.card} {params.model}"
-        " --ns {params.ns} --k {params.o[tree][k]} --seed {params.o[seed]}"
+        " --ns {params.ns} --repeats {params.repeats} --k {params.o[tree][k]} --seed {params.o[seed]}"
         " --level-count {params.o[levels][count]} --low-cp-fraction {params.o[levels][low_cp_fraction]}"
         " --high-cp-fraction {params.o[levels][high_cp_fraction]} --name {params.name}"
         " -o {output.data} --table results/report/tables/convergence"

@@ -172,6 +172,7 @@ properties:
           course: {description: "Course of the study when present.", type: string, default: tokyo2020-men-itt}
           fallback_course: {description: "Course used when the first is absent.", type: string, default: demo-hilly-loop}
           n: {description: "Values of n.", type: array, items: {type: integer, minimum: 1}, default: [100, 300, 1000, 3000]}
+          repeats: {description: "Tree searches per n, each with its own seed (the search is random).", type: integer, minimum: 1, default: 3}
   report:
     description: The report.
     type: object
