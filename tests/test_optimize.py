@@ -126,7 +126,7 @@ def test_plan_empties_the_tank():
     assert res.min_energy[0] < 0.02
 
 
-def test_cli_writes_plan_and_summary(tmp_path):
+def test_cli_writes_plan_and_summary(tmp_path, capsys):
     assert cli(["course", "data/tracks/demo-park-loop.gpx", "-o", str(tmp_path / "c.parquet")]) == 0
     assert cli(["fit", "data/riders/vanderpoel.mmp.csv", "-o", str(tmp_path / "r.json")]) == 0
     out = tmp_path / "plan.csv"
@@ -144,15 +144,17 @@ def test_cli_writes_plan_and_summary(tmp_path):
     assert summary["finish_time_s"] == pytest.approx(plan["split_time_s"].iloc[-1])
     assert summary["seed"] == 7 and summary["settings"]["n"] == 30 and summary["levels_w"] == [350, 400, 450, 500]
     cp = json.loads((tmp_path / "r.json").read_text())["cp_w"]
-    assert set(plan["power_w"]) <= {350, 400, 450, 500, round(cp, 1)}  # a level, or CP once empty
+    assert set(plan["power_w"].round(6)) <= {350, 400, 450, 500, round(cp, 6)}  # a level, or CP once empty
     # Same seed, same plan.
     out2 = tmp_path / "plan2.csv"
     assert cli(args[:-1] + [str(out2)]) == 0
     assert out.read_text() == out2.read_text()
     # The plan races to the same time through `ttpace simulate`.
-    sim = tmp_path / "sim.json"
+    capsys.readouterr()
     assert cli(["simulate", "--course", str(tmp_path / "c.parquet"), "--rider", str(tmp_path / "r.json"),
                 "--rider-card", "data/riders/vanderpoel.yaml", "--plan", str(out), "--json"]) == 0
+    # The CSV keeps ten digits of each power: racing it gives back the reported time.
+    assert json.loads(capsys.readouterr().out)["finish_time_s"] == pytest.approx(summary["finish_time_s"], rel=1e-9)
 
 
 def test_cli_bad_levels(tmp_path, capsys):

@@ -6,7 +6,7 @@ import argparse
 import json
 import logging
 import sys
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from .errors import InputError, atomic_output
@@ -107,8 +107,6 @@ def _simulate(args):
         powers = np.full((1, model.n_segments), args.power)
     res = model.simulate(powers, splits=True)
     out = summary(model, powers, res)
-    from dataclasses import asdict
-
     out["params"] = asdict(model.params)
     if args.trace:
         with atomic_output(args.trace) as tmp:
@@ -122,13 +120,10 @@ def _simulate(args):
 
 
 def _optimize(args):
-    from dataclasses import asdict
-
     from .course import sha256_of
     from .optimize import optimise, plan_table, power_levels
-    from .tables import write_json
     from .simulate import default_segments_path, load_model
-    from .tables import write_parquet
+    from .tables import write_json, write_parquet
 
     if args.levels:
         try:
@@ -156,7 +151,8 @@ def _optimize(args):
         "cp_w": model.cp_w,
     }
     with atomic_output(out) as tmp:
-        table.to_csv(tmp, index=False, float_format="%.6g")
+        # Ten digits, so that racing the CSV gives back the reported time (to 1e-9).
+        table.to_csv(tmp, index=False, float_format="%.10g")
     write_parquet(model.trace(plan.power_w), out.with_suffix(".trace.parquet"), summary)
     write_json(summary, out.with_suffix(".json"))
     print(f"{plan.method}: {plan.finish_time_s:.1f} s in {plan.wall_time_s:.1f} s of optimisation")
@@ -180,9 +176,8 @@ def _study(args):
 
     from . import physics as ph
     from . import plots, studies
-    from .tables import write_json
     from .simulate import load_model
-    from .tables import write_parquet
+    from .tables import write_json, write_parquet
 
     plans = {}
     for f in args.plans:

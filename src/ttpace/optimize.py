@@ -242,6 +242,6 @@ def plan_table(model: RaceModel, plan: Plan):
     return pd.DataFrame({
         "segment_id": ids,
         "start_m": seg["start_m"].to_numpy(float), "end_m": seg["end_m"].to_numpy(float),
-        "power_w": np.round(plan.power_w, 1),
+        "power_w": plan.power_w,
         "split_time_s": last["time_s"].to_numpy(), "energy_end": last["energy"].to_numpy(),
         "empty_at_m": empty_at})
