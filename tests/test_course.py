@@ -5,11 +5,10 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import enu_to_latlon, write_gpx
 
 from ttpace import course as C
 from ttpace.cli import main as cli
-
-from conftest import enu_to_latlon, write_gpx
 
 
 def profile_csv(path, d, e):

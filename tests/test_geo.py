@@ -1,10 +1,9 @@
 import numpy as np
 import pytest
+from conftest import enu_to_latlon, write_gpx
 
 from ttpace import geo
 from ttpace.course import CourseSettings, build_course
-
-from conftest import enu_to_latlon, write_gpx
 
 
 def test_meridian_length_is_r_times_dlat():

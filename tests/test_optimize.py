@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-
 from test_simulate import make_course
+
 from ttpace import physics as ph
 from ttpace.cli import main as cli
 from ttpace.optimize import brute_force, dynamic_programming, optimise, power_levels, refine, tree_search

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-
 from reference import reference_race
+
 from ttpace import physics as ph
 from ttpace.cli import main as cli
 from ttpace.simulate import RaceModel, plan_to_segment_powers

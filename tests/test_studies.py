@@ -3,9 +3,9 @@
 import numpy as np
 import pandas as pd
 import pytest
-
 from test_optimize import TT, segments
 from test_simulate import make_course
+
 from ttpace import physics as ph
 from ttpace import studies
 from ttpace.optimize import optimise, power_levels

@@ -27,7 +27,7 @@ more than CP ("exhausted"), until the planned power falls below CP and E recover
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numba
