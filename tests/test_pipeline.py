@@ -1,7 +1,7 @@
 """End to end: the Snakemake pipeline on a copy of the repository with a small config.
 
-One GPX dropped into data/tracks gets its plans, studies and figures with no other
-change; a second run does nothing; editing one GPX reruns only what depends on it;
+One GPX dropped into data/tracks (and one rider into data/riders) gets its plans,
+studies and figures with no other change; a second run does nothing; editing one GPX reruns only what depends on it;
 a run killed mid-way and started again gives the results of an uninterrupted run.
 """
 
@@ -19,7 +19,6 @@ import yaml
 from conftest import REPO, enu_to_latlon, write_gpx
 
 SMALL = """
-riders: [ganna]
 weather:
   calm: {wind_speed_mps: 0, wind_from_deg: 0, rain: false}
   wind-toward-east-10: {wind_speed_mps: 10, wind_from_deg: 270, rain: false}
@@ -43,6 +42,8 @@ def copy_repo(dest: Path):
             shutil.copy2(REPO / f, dest / f)
     for f in ("demo-hilly-loop.gpx", "demo-flat-p2p.gpx"):
         (dest / "data" / "tracks" / f).unlink()
+    for f in ("vanderpoel.yaml", "vanderpoel.mmp.csv", "dygert.yaml", "dygert.mmp.csv"):
+        (dest / "data" / "riders" / f).unlink()  # one rider and one course to start with
     config = yaml.safe_load((dest / "config.yaml").read_text())
     config.update(yaml.safe_load(SMALL))  # replaces whole sections, so only these weathers run
     (dest / "config.yaml").write_text(yaml.safe_dump(config))
@@ -98,9 +99,11 @@ def test_second_run_does_nothing(repo_copy):
     assert "Nothing to be done" in text
 
 
-def test_dropped_gpx_gets_everything_and_an_edit_reruns_only_its_course(repo_copy):
+def test_dropped_gpx_and_rider_get_everything_and_an_edit_reruns_only_its_course(repo_copy):
     d = repo_copy
     new_course(d / "data" / "tracks" / "dropped-in.gpx")
+    for ext in ("yaml", "mmp.csv"):  # a new rider, dropped in the same way
+        shutil.copy(REPO / "data" / "riders" / f"vanderpoel.{ext}", d / "data" / "riders" / f"newrider.{ext}")
     dry = snakemake(d, "-n").stdout
     assert "results/courses/dropped-in.parquet" in dry
     assert "results/courses/demo-park-loop.parquet" not in dry.split("Job stats")[0].replace(
@@ -111,8 +114,13 @@ def test_dropped_gpx_gets_everything_and_an_edit_reruns_only_its_course(repo_cop
               "results/studies/ganna/dropped-in/wind-grid.parquet",
               "results/report/figures/strategy-dropped-in-calm.png",
               "results/report/figures/course-dropped-in-3d.png",
-              "results/report/race-plans/race-plan-ganna-dropped-in.png"):
+              "results/report/race-plans/race-plan-ganna-dropped-in.png",
+              "results/riders/newrider.json", "results/plans/newrider/demo-park-loop/calm.csv",
+              "results/plans/newrider/dropped-in/wind-toward-east-10.csv",
+              "results/studies/newrider/dropped-in/random-winds.parquet",
+              "results/report/race-plans/race-plan-newrider-demo-park-loop.pdf"):
         assert (d / f).exists(), f
+    assert "newrider" in (d / "results/report/tables/rider-models.md").read_text()
     assert "dropped-in" in (d / "results/report/index.md").read_text()
     # Snakemake reruns on changed content (a bare `touch` keeps the checksum and is ignored).
     with open(d / "data" / "tracks" / "demo-park-loop.gpx", "a") as f:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -14,11 +15,28 @@ from .errors import atomic_output  # noqa: E402
 
 
 def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None):
-    """Write ``stem.png`` and ``stem.svg`` atomically; PNG carries ``metadata`` text chunks."""
+    """Write ``stem.png`` and ``stem.svg`` (or other formats) atomically.
+
+    Every file says what made it: the ttpace version and the command line, plus
+    ``metadata`` (PNG text chunks; the Description/Subject field of SVG and PDF).
+    """
+    from . import __version__
+
     stem = Path(stem)
+    command = " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])
+    extra = "; ".join(f"{k}: {v}" for k, v in (metadata or {}).items())
+    described = command + (f"; {extra}" if extra else "")
     for fmt in formats:
+        if fmt == "png":
+            md = {"Software": f"ttpace {__version__}", "Description": command,
+                  **{k: str(v) for k, v in (metadata or {}).items()}}
+        elif fmt == "svg":
+            md = {"Creator": f"ttpace {__version__}", "Description": described}
+        elif fmt == "pdf":
+            md = {"Creator": f"ttpace {__version__}", "Subject": described}
+        else:
+            md = None
         with atomic_output(stem.with_suffix(f".{fmt}")) as tmp:
-            md = {k: str(v) for k, v in (metadata or {}).items()} if fmt == "png" else None
             fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight", metadata=md)
     plt.close(fig)
 
