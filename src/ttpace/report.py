@@ -80,9 +80,12 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     axp = ax_prof.twinx()
     x = np.column_stack([plan["start_m"], plan["end_m"]]).ravel() / 1000
     axp.plot(x, np.repeat(plan["power_w"].to_numpy(), 2), color="C3", lw=2.5)
-    for _, row in plan.iterrows():
-        axp.text((row["start_m"] + row["end_m"]) / 2000, row["power_w"] + 4, f"{row['power_w']:.0f}",
-                 ha="center", fontsize=8, color="C3")
+    previous = None
+    for _, row in plan.iterrows():  # label where the power changes, not every segment
+        if previous is None or round(row["power_w"]) != round(previous):
+            axp.text((row["start_m"] + row["end_m"]) / 2000, row["power_w"] + 4, f"{row['power_w']:.0f}",
+                     ha="center", fontsize=8, color="C3")
+        previous = row["power_w"]
     axp.set_ylabel("power [W]", color="C3")
     ax_prof.set_xlabel("distance [km]")
     ax_prof.set_title("power to hold on each segment", fontsize=10)
