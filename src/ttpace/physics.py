@@ -8,7 +8,7 @@ blows toward.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -205,6 +205,3 @@ def resolve(p: ModelParams, card=None) -> ResolvedPhysics:
         air_density_kgpm3=p.air_density_kgpm3 if p.air_density_kgpm3 is not None else defaults["rho"],
     )
 
-
-def params_dict(p: ModelParams) -> dict:
-    return asdict(p)

@@ -174,9 +174,6 @@ class RaceState:
     def _arrays(self):
         return (self.v, self.t, self.e, self.e_min, self.v_min)
 
-    def copy(self):
-        return RaceState(*(a.copy() for a in self._arrays()))
-
     def take(self, idx):
         return RaceState(*(a[idx] for a in self._arrays()))
 
