@@ -68,7 +68,8 @@ def test_tree_search_small_n_is_worse_or_equal():
     levels = power_levels(rider["cp_w"], 4, 0.9, 1.5)
     exact = brute_force(model, levels)
     for seed in range(3):
-        assert tree_search(model, levels, n=5, k=3, rng=np.random.default_rng(seed)).finish_time_s >= exact.finish_time_s
+        tree = tree_search(model, levels, n=5, k=3, rng=np.random.default_rng(seed))
+        assert tree.finish_time_s >= exact.finish_time_s
 
 
 def test_reported_time_is_the_simulators():

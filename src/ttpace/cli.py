@@ -23,7 +23,7 @@ def _course(args):
                                 min_segment_length_m=args.min_segment_length_m)
     course, segments, meta = C.build_course(args.track, settings)
     out = Path(args.output)
-    seg_path = Path(args.segments) if args.segments else out.with_name(out.name.replace(".parquet", "") + ".segments.csv")
+    seg_path = Path(args.segments) if args.segments else C.segments_path_for(out)
     C.write_course(course, meta, out)
     with atomic_output(seg_path) as tmp:
         segments.to_csv(tmp, index=False, float_format="%.10g")
@@ -120,9 +120,9 @@ def _simulate(args):
 
 
 def _optimize(args):
-    from .course import sha256_of
+    from .course import segments_path_for, sha256_of
     from .optimize import optimise, plan_table, power_levels
-    from .simulate import default_segments_path, load_model
+    from .simulate import load_model
     from .tables import write_json, write_parquet
 
     if args.levels:
@@ -139,7 +139,7 @@ def _optimize(args):
     table = plan_table(model, plan)
     plan.finish_time_s = float(table["split_time_s"].iloc[-1])
     out = Path(args.output)
-    seg_path = args.segments or default_segments_path(args.course)
+    seg_path = args.segments or segments_path_for(args.course)
     summary = {
         "finish_time_s": plan.finish_time_s, "optimizer": plan.method, "method": args.method,
         "settings": plan.settings, "seed": args.seed, "wall_time_s": plan.wall_time_s,

@@ -380,6 +380,12 @@ def has_headings(course: pd.DataFrame) -> bool:
     return bool(np.isfinite(course["heading_deg"]).all())
 
 
+def segments_path_for(course_path) -> Path:
+    """Where the segments CSV of a course Parquet is by default: NAME.segments.csv beside it."""
+    p = Path(course_path)
+    return p.with_name(p.name.replace(".parquet", "") + ".segments.csv")
+
+
 def course_name(path) -> str:
     name = Path(path).name
     return name[: -len(".profile.csv")] if name.endswith(".profile.csv") else Path(path).stem

@@ -98,7 +98,8 @@ def _pareto(t, e, v):
     for start in range(0, order.size, 512):
         stop = min(order.size, start + 512)
         ee, vv = e[start:stop, None], v[start:stop, None]
-        dom = (e[None, :stop] >= ee) & (v[None, :stop] >= vv) & (np.arange(stop)[None, :] < np.arange(start, stop)[:, None])
+        earlier = np.arange(stop)[None, :] < np.arange(start, stop)[:, None]
+        dom = (e[None, :stop] >= ee) & (v[None, :stop] >= vv) & earlier
         keep[start:stop] = ~dom.any(axis=1)
     return order[keep]
 

@@ -67,7 +67,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     ax_info.axis("off")
     lines = [f"length {course['distance_m'].iloc[-1] / 1000:.1f} km",
              f"average {course['distance_m'].iloc[-1] / t_finish * 3.6:.1f} km/h",
-             f"mean power {np.average(plan['power_w'], weights=np.diff(np.concatenate([[0], plan['split_time_s']]))):.0f} W",
+             f"mean power {np.average(plan['power_w'], weights=np.diff(plan['split_time_s'], prepend=0)):.0f} W",
              f"energy left at the line {plan['energy_end'].iloc[-1]:.2f}"]
     if miss:
         lines.append(f"climb {miss['stretch_m'][0] / 1000:.1f}-{miss['stretch_m'][1] / 1000:.1f} km: "
@@ -190,9 +190,10 @@ SECTIONS = [
     ("Courses (paper Figure 1)", "course-", "-3d", "The course in East/North/Up, elevation exaggerated."),
     ("Corners (paper Figure 2)", "course-", "-radius", "Radius of curvature along the course (log scale)."),
     ("Segments", "course-", "-segments", "Segment boundaries at extremes of elevation and slope, over the profile."),
-    ("Riders (paper Figure 4)", "riders-power-duration", "", "Omni-PD power-duration curves and the published efforts they fit."),
-    ("Strategies", "strategy-", "", "Optimised power per segment of every rider over the profile, with the energy trace."),
-    ("Wind sensitivity (paper heat maps)", "wind-grid-", "", "A plan raced in other winds: finishing time minus calm time."),
+    ("Riders (paper Figure 4)", "riders-power-duration", "",
+     "Omni-PD power-duration curves and the published efforts they fit."),
+    ("Strategies", "strategy-", "", "Optimised power per segment of every rider, over the profile, with energy."),
+    ("Wind sensitivity (paper heat maps)", "wind-grid-", "", "A plan raced in other winds: time minus calm time."),
     ("Random winds", "random-winds-", "", "Finishing times in 10,000 random winds, direction and speed uniform."),
     ("Missed targets", "missed-targets-", "", "Finishing times when every segment misses its target by N(0, (P/50)²)."),
     ("Tree search convergence", "convergence", "", "The paper's tree search at growing n against DP with refinement."),

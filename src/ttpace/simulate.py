@@ -28,7 +28,6 @@ more than CP ("exhausted"), until the planned power falls below CP and E recover
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -379,23 +378,19 @@ def plan_to_segment_powers(plan: pd.DataFrame, segments: pd.DataFrame, path="pla
             if hit.size:
                 out[i] = pw.iloc[hit[0]]
         if np.isnan(out).any():
-            raise InputError(path, "", f"the plan does not cover the course (segment at {mids[np.isnan(out)][0]:.0f} m)")
+            gap_m = mids[np.isnan(out)][0]
+            raise InputError(path, "", f"the plan does not cover the course (segment at {gap_m:.0f} m)")
         return out
     raise InputError(path, "header", "a plan needs segment_id, power_w or start_m, end_m, power_w")
 
 
-def default_segments_path(course_path):
-    p = Path(course_path)
-    return p.with_name(p.name.replace(".parquet", "") + ".segments.csv")
-
-
 def load_model(course_path, rider_path, card_path=None, segments_path=None, params=None) -> RaceModel:
     """A RaceModel from the files of the earlier stages."""
-    from .course import read_course, read_segments
+    from .course import read_course, read_segments, segments_path_for
     from .rider import read_card, read_fitted
 
     course, _ = read_course(course_path)
-    seg_path = segments_path or default_segments_path(course_path)
+    seg_path = segments_path or segments_path_for(course_path)
     segments = read_segments(seg_path, course)
     card = read_card(card_path) if card_path else None
     return RaceModel(course, segments, read_fitted(rider_path), params or ph.ModelParams(), card,
