@@ -66,6 +66,11 @@ def snakemake(workdir, *args, check=True, timeout=900):
     return out
 
 
+def scheduled_outputs(dry_run_text):
+    """The output lines of the jobs a dry run would run."""
+    return [line.split("output: ", 1)[1] for line in dry_run_text.splitlines() if "output: " in line]
+
+
 def new_course(path):
     a = np.linspace(0, 2 * np.pi, 300, endpoint=False)
     east, north = 450 * np.cos(a) + 300 * np.cos(3 * a), 450 * np.sin(a)
@@ -104,10 +109,10 @@ def test_dropped_gpx_and_rider_get_everything_and_an_edit_reruns_only_its_course
     new_course(d / "data" / "tracks" / "dropped-in.gpx")
     for ext in ("yaml", "mmp.csv"):  # a new rider, dropped in the same way
         shutil.copy(REPO / "data" / "riders" / f"vanderpoel.{ext}", d / "data" / "riders" / f"newrider.{ext}")
-    dry = snakemake(d, "-n").stdout
-    assert "results/courses/dropped-in.parquet" in dry
-    assert "results/courses/demo-park-loop.parquet" not in dry.split("Job stats")[0].replace(
-        "input: results/courses/demo-park-loop.parquet", "")  # the old course is not remade
+    outputs = scheduled_outputs(snakemake(d, "-n").stdout)
+    assert any("results/courses/dropped-in.parquet" in o for o in outputs)
+    assert not any("results/courses/demo-park-loop.parquet" in o for o in outputs)  # not remade
+    assert not any("plans/ganna/demo-park-loop" in o for o in outputs)
     snakemake(d)
     for f in ("results/plans/ganna/dropped-in/calm.csv", "results/plans/ganna/dropped-in/wind-toward-east-10.csv",
               "results/studies/ganna/dropped-in/missed-targets.json",
@@ -125,8 +130,7 @@ def test_dropped_gpx_and_rider_get_everything_and_an_edit_reruns_only_its_course
     # Snakemake reruns on changed content (a bare `touch` keeps the checksum and is ignored).
     with open(d / "data" / "tracks" / "demo-park-loop.gpx", "a") as f:
         f.write("<!-- edited -->\n")
-    dry = snakemake(d, "-n").stdout
-    outputs = [line.split("output: ", 1)[1] for line in dry.splitlines() if "output: " in line]
+    outputs = scheduled_outputs(snakemake(d, "-n").stdout)
     assert any("courses/demo-park-loop.parquet" in o for o in outputs)
     assert not any("dropped-in" in o and "report/" not in o and "tables" not in o for o in outputs)
 
