@@ -61,8 +61,10 @@ def test_finish_time_matches_solve_ivp(name):
         assert res.exhausted[0] and res.min_energy[0] == 0.0
 
 
-@pytest.mark.parametrize("name", ["rolling", "corner-limited", "exhaustion-paper", "headwind"])
+@pytest.mark.parametrize("name", ["rolling", "corner-limited", "rain-corners", "exhaustion-paper",
+                                  "exhaustion-wbal", "headwind"])
 def test_halving_the_step_changes_little(name):
+    """Below 0.05 % (the issue's bound); measured at most 2.3e-4, where W'bal empties mid-step."""
     course, power, kw = CASES[name]
     kw = {k: v for k, v in kw.items() if k != "physics"}
     t = [RaceModel(course, SEGS, RIDER, ph.ModelParams(physics="paper", mass_kg=80.0, substeps=n, **kw))

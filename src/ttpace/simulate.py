@@ -5,7 +5,8 @@ course (slope, heading, wind, corner limit, air density) constant within a cell
 and the power constant within a segment. Each cell is crossed in ``substeps``
 explicit midpoint (RK2) steps of ``dv/ds = a(v)/v`` (one by default: against
 scipy's solve_ivp the finishing time is then within 2e-4, and a second step
-changes it by under 5e-5); the time of a step is Simpson's rule on
+changes it by at most 2.3e-4, measured where W'bal empties mid-segment, under
+6e-5 elsewhere); the time of a step is Simpson's rule on
 ``dt/ds = 1/v`` at the start, middle and end speeds. Corner limits act on entry
 to a cell (braking is instant).
 
