@@ -136,7 +136,8 @@ def _optimize(args):
     if not args.levels:
         levels = power_levels(model.cp_w, args.level_count, args.low_cp_fraction, args.high_cp_fraction)
     plan = optimise(model, args.method, levels, n=args.n, k=args.k, seed=args.seed)
-    table = plan_table(model, plan)
+    trace = model.trace(plan.power_w)
+    table = plan_table(model, plan, trace)
     plan.finish_time_s = float(table["split_time_s"].iloc[-1])
     out = Path(args.output)
     seg_path = args.segments or segments_path_for(args.course)
@@ -153,7 +154,7 @@ def _optimize(args):
     with atomic_output(out) as tmp:
         # Ten digits, so that racing the CSV gives back the reported time (to 1e-9).
         table.to_csv(tmp, index=False, float_format="%.10g")
-    write_parquet(model.trace(plan.power_w), out.with_suffix(".trace.parquet"), summary)
+    write_parquet(trace, out.with_suffix(".trace.parquet"), summary)
     write_json(summary, out.with_suffix(".json"))
     print(f"{plan.method}: {plan.finish_time_s:.1f} s in {plan.wall_time_s:.1f} s of optimisation")
 

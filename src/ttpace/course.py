@@ -22,7 +22,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import geo
-from .errors import InputError, atomic_output
+from .errors import InputError
+from .tables import write_parquet
 
 log = logging.getLogger(__name__)
 
@@ -355,11 +356,7 @@ def build_course(path, settings: CourseSettings = CourseSettings()):
 
 
 def write_course(course: pd.DataFrame, meta: dict, out_path) -> None:
-    table = pa.Table.from_pandas(course, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}),
-                                           b"ttpace": json.dumps(meta).encode()})
-    with atomic_output(out_path) as tmp:
-        pq.write_table(table, tmp)
+    write_parquet(course, out_path, meta)
 
 
 def read_course(path):

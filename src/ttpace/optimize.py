@@ -224,15 +224,16 @@ def held_to_cp_when_empty(model: RaceModel, plan: Plan) -> Plan:
     return plan
 
 
-def plan_table(model: RaceModel, plan: Plan):
+def plan_table(model: RaceModel, plan: Plan, trace=None):
     """The plan as the rider rides it: power, split and energy at every segment end.
 
     ``empty_at_m`` is where the rider's energy runs out inside a segment (NaN where it
-    does not): from there the rider holds CP, whatever the plan says.
+    does not): from there the rider holds CP, whatever the plan says. ``trace`` is
+    ``model.trace(plan.power_w)`` when the caller has it already.
     """
     import pandas as pd
 
-    trace = model.trace(plan.power_w)
+    trace = model.trace(plan.power_w) if trace is None else trace
     last = trace.groupby("segment_id").tail(1)
     empty = trace[trace["energy"] <= 0.0].groupby("segment_id")["distance_m"].first()
     seg = model.segments
