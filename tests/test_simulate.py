@@ -473,3 +473,29 @@ def test_cli_json_unfinished(built, tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["finish_time_s"] is None and out["finished"] is False and out["stalled"] is True
     assert out["time_lost_in_corners_s"] is None
+
+
+def _numba_features_in_child(env_extra):
+    """numba's CPU features as a fresh process sees them after importing the simulator."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CPU_")} | env_extra
+    code = ("import ttpace.simulate, numba.core.config as c, numba.core.codegen as g; "
+            "print(c.CPU_FEATURES); print(g.get_host_cpu_features())")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return out.stdout.split("\n")[:2]
+
+
+def test_kernel_vector_width_follows_the_cpu_and_leaves_a_users_choice_alone():
+    """On AVX-512 CPUs the kernel is compiled for 512-bit vectors (1.22x on the Tokyo benchmark,
+    same times bit for bit: BENCHMARKS.md); elsewhere, and where the user set numba's CPU
+    features, nothing is changed."""
+    features, host = _numba_features_in_child({})
+    if "+avx512f" in host.split(","):
+        assert features == host + ",-prefer-256-bit"
+    else:
+        assert features == "None"
+    features, _ = _numba_features_in_child({"NUMBA_CPU_FEATURES": "+avx2"})
+    assert features == "+avx2"

@@ -1,0 +1,34 @@
+"""numba's code generation for the simulator's kernel: 512-bit vectors where the CPU has them.
+
+On CPUs with AVX-512, LLVM vectorises with 256-bit registers unless told otherwise (its
+``prefer-256-bit`` tuning, a guard against the clock drop of early AVX-512 chips). The
+simulator's step is a chain of two square roots and two divisions whose latency, more than
+its throughput, bounds the loop over strategies: 8 strategies a chain instead of 4 ran the
+Tokyo benchmark 1.22x faster on one thread, with bit-identical times (BENCHMARKS.md).
+
+This must run before numba compiles anything in the process (the code generator reads its
+features once); :mod:`ttpace.simulate` imports it first. A user's own ``NUMBA_CPU_NAME``
+or ``NUMBA_CPU_FEATURES`` is left alone, and so are CPUs without AVX-512.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba  # noqa: F401  (numba.core.config is read from the environment on import)
+from numba.core import codegen, config
+
+
+def wide_vector_features() -> str | None:
+    """The host's LLVM features with 512-bit vectors preferred, or None where the CPU has no
+    AVX-512 (or numba's AVX is switched off, ``NUMBA_ENABLE_AVX=0``)."""
+    features = codegen.get_host_cpu_features()
+    if "+avx512f" not in features.split(","):
+        return None
+    return features + ",-prefer-256-bit"
+
+
+if "NUMBA_CPU_FEATURES" not in os.environ and "NUMBA_CPU_NAME" not in os.environ:
+    _features = wide_vector_features()
+    if _features is not None:
+        config.CPU_FEATURES = _features
