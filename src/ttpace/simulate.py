@@ -63,8 +63,10 @@ import numba
 import numpy as np
 import pandas as pd
 
-from . import _jit  # noqa: F401  (before the first compile: the kernel's vector width)
-from . import fatigue
+from . import (
+    _jit,  # noqa: F401  (before the first compile: the kernel's vector width)
+    fatigue,
+)
 from . import physics as ph
 from .course import has_headings
 from .errors import InputError
