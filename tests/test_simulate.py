@@ -156,6 +156,24 @@ def test_vectorised_equals_one_at_a_time_and_trace():
     np.testing.assert_array_equal(last, many.split_times_s[7])
 
 
+def test_calm_blocks_race_the_same_as_windy_ones():
+    """A block of strategies with no crosswind runs the loop compiled without the square root
+    (:func:`ttpace.simulate._fast_steps`); a calm strategy raced in a windy block (the general
+    loop) must finish at the same time to the last bit, on a course that turns, descends
+    into the top pedalling speed and brakes for corners."""
+    course = make_course(6000, lambda d: 40 * np.sin(d / 700), heading=lambda d: (d / 15) % 360,
+                         radius=lambda d: np.where(d % 900 < 20, 20.0, np.inf))
+    segs = pd.DataFrame({"segment_id": [1, 2], "start_m": [0.0, 3000.0], "end_m": [3000.0, 6000.0]})
+    model = RaceModel(course, segs, RIDER, ph.ModelParams(physics="realistic", mass_kg=75.0))
+    p = np.array([[430.0, 380.0], [500.0, 300.0]])
+    calm = model.simulate(p, splits=True)
+    mixed = model.simulate(p, splits=True, wind_speed_mps=np.array([0.0, 6.0]), wind_from_deg=np.array([0.0, 90.0]))
+    assert calm.finish_time_s[0] == mixed.finish_time_s[0]
+    np.testing.assert_array_equal(calm.split_times_s[0], mixed.split_times_s[0])
+    assert calm.min_energy[0] == mixed.min_energy[0]
+    assert mixed.finish_time_s[1] != calm.finish_time_s[1]  # the wind did reach the other one
+
+
 def test_advance_in_pieces_equals_whole():
     """Racing segment 1, then 2 from that state (what the optimisers do) is the whole race."""
     course, _, _ = CASES["rolling"]
