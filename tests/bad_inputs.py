@@ -118,6 +118,17 @@ def _simulate_plan(d, g, text):
     return ["simulate", *_model(g), "--plan", str(_plan_csv(d, text))], "plan.csv"
 
 
+def _export_plan(d, g, edit):
+    """``ttpace export`` of the good plan with one thing broken by ``edit`` (no JSON beside it:
+    a hand-made plan)."""
+    import pandas as pd
+
+    p = d / "hand-plan.csv"
+    edit(pd.read_csv(g.plan)).to_csv(p, index=False)
+    return ["export", str(p), "--course", str(g.course), "--format", "fit-workout", "-o",
+            str(d / "out" / "plan.fit")], "hand-plan.csv"
+
+
 def _segments_file(d, g, edit):
     seg = _segs(g)
     seg = edit(seg)
@@ -284,6 +295,17 @@ CASES = {
     "plan-distance-row-below-grid": lambda d, g: _simulate_plan(
         d, g, "start_m,end_m,power_w\n0,5,400\n5,3000,400\n"),
     "plan-missing-file": lambda d, g: (["simulate", *_model(g), "--plan", str(d / "none.csv")], "none.csv"),
+    # ---- plans handed to the head-unit export (a plan with split times, by ttpace or by hand)
+    "export-plan-power-inf": lambda d, g: _export_plan(d, g, lambda r: r.assign(
+        power_w=[np.inf] + list(r["power_w"][1:]))),
+    "export-plan-power-above-any-human": lambda d, g: _export_plan(d, g, lambda r: r.assign(power_w=5000.0)),
+    "export-plan-split-text": lambda d, g: _export_plan(d, g, lambda r: r.astype(object).assign(
+        split_time_s=["soon"] + list(r["split_time_s"][1:]))),
+    "export-plan-start-negative": lambda d, g: _export_plan(d, g, lambda r: r.assign(
+        start_m=[-50.0] + list(r["start_m"][1:]))),
+    "export-plan-segment-backwards": lambda d, g: _export_plan(d, g, lambda r: r.assign(
+        end_m=[r["start_m"].iloc[0]] + list(r["end_m"][1:]))),
+    "export-plan-no-rows": lambda d, g: _export_plan(d, g, lambda r: r.iloc[:0]),
     # ---- hand-edited segments
     "segments-gap": lambda d, g: _segments_file(d, g, lambda s: s.assign(start_m=s["start_m"] + (s.index == 1) * 50)),
     "segments-text": lambda d, g: _segments_file(d, g, lambda s: s.astype(object).assign(

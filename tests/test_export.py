@@ -173,4 +173,4 @@ def test_plan_for_another_course_refused(plan_files, tmp_path, capsys):
     assert cli(["export", str(broken), "--course", str(plan_files["course"]), "--format", "fit-workout",
                 "-o", str(out)]) == 2
     assert capsys.readouterr().err == f"ttpace: error: {broken}: header: missing column split_time_s " \
-                                      "(a plan has segment_id, start_m, end_m, power_w, split_time_s)\n"
+                                      "(this plan needs segment_id, start_m, end_m, power_w, split_time_s)\n"

@@ -24,7 +24,6 @@ measure it (the road length differs by under 0.2 % below a 6 % grade).
 
 from __future__ import annotations
 
-import json
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
@@ -47,32 +46,23 @@ _SEMICIRCLES_PER_DEG = 2**31 / 180.0
 
 
 def read_plan(path) -> tuple[pd.DataFrame, dict]:
-    """A plan CSV (``segment_id, start_m, end_m, power_w, split_time_s, ...``) and its JSON summary if any."""
+    """A plan with split times (``segment_id, start_m, end_m, power_w, split_time_s``: what
+    ``ttpace optimize`` writes, or the same columns by hand) and its JSON summary, ``{}`` if
+    none is beside it. Powers within :func:`ttpace.plans.plan_power_w`'s range, times and
+    positions not negative, every segment ending after it starts."""
+    from .plans import plan_numbers, plan_power_w, read_plan_csv, read_plan_summary
+
     path = Path(path)
-    try:
-        plan = pd.read_csv(path)
-    except FileNotFoundError:
-        raise InputError(path, "", "no such plan") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise InputError(path, "", f"not a readable plan CSV ({exc})") from None
-    missing = [c for c in PLAN_COLUMNS if c not in plan.columns]
-    if missing:
-        raise InputError(path, "header", f"missing column {missing[0]} (a plan has {', '.join(PLAN_COLUMNS)})")
-    for col in PLAN_COLUMNS:
-        num = pd.to_numeric(plan[col], errors="coerce")
-        bad = num.isna() | (num < 0)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise InputError(path, f"row {i + 2}, column {col}", f"must be a number >= 0, got {plan[col].iloc[i]!r}")
-        plan[col] = num
-    if len(plan) == 0:
-        raise InputError(path, "", "the plan has no segments")
+    plan = plan_numbers(read_plan_csv(path), PLAN_COLUMNS, path)
+    plan_power_w(plan, path)
+    for col in ("start_m", "split_time_s"):
+        if (plan[col] < 0).any():
+            i = int(np.flatnonzero(plan[col] < 0)[0])
+            raise InputError(path, f"row {i + 2}, column {col}", f"must be >= 0, got {plan[col].iloc[i]!r}")
     if not (plan["end_m"] > plan["start_m"]).all():
         i = int(np.flatnonzero(~(plan["end_m"] > plan["start_m"]))[0])
         raise InputError(path, f"row {i + 2}", "a segment must end after it starts")
-    summary_path = path.with_suffix(".json")
-    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    return plan, summary
+    return plan, read_plan_summary(path, required=False)
 
 
 def power_range_w(power_w, fraction=POWER_RANGE_FRACTION):

@@ -172,7 +172,8 @@ def read_plan_csv(path) -> pd.DataFrame:
 
 
 def _numbers(plan, col, path, integer=False):
-    num = pd.to_numeric(plan[col].str.strip(), errors="coerce").to_numpy(float)
+    text = plan[col]
+    num = pd.to_numeric(text.str.strip() if text.dtype == object else text, errors="coerce").to_numpy(float)
     bad = ~np.isfinite(num) | (integer & (num != np.round(num)))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
@@ -266,32 +267,54 @@ def simulation_inputs(course_path, rider_path, card_path, segments_path, params,
     return model, segment_powers(plan, model.segments, plan_path)[None, :]
 
 
-def read_plan(path):
-    """A plan written by ``ttpace optimize``: its table and its JSON summary."""
-    path = Path(path)
-    table = read_plan_csv(path)
-    summary_path = path.with_suffix(".json")
+def plan_numbers(table, columns, path) -> pd.DataFrame:
+    """``table`` (a plan CSV as text) with ``columns`` required and read as finite numbers,
+    ``segment_id`` whole, and ``empty_at_m`` (where the plan says the energy runs out) a number
+    or NaN; other columns are kept as they are."""
+    numeric = table.copy()
+    for col in columns:
+        if col not in table.columns:
+            raise InputError(path, "header", f"missing column {col} (this plan needs {', '.join(columns)})")
+        numeric[col] = _numbers(table, col, path, integer=col == "segment_id")
+    numeric["empty_at_m"] = pd.to_numeric(table.get("empty_at_m", pd.Series(np.nan, index=table.index)),
+                                          errors="coerce")
+    if len(numeric) == 0:
+        raise InputError(path, "", "the plan has no rows")
+    return numeric
+
+
+def read_plan_summary(path, required=True) -> dict:
+    """The JSON summary beside plan ``path`` (``NAME.json`` beside ``NAME.csv``), ``{}`` where there
+    is none and it is not ``required``."""
+    summary_path = Path(path).with_suffix(".json")
     try:
         summary = json.loads(summary_path.read_text())
     except FileNotFoundError:
+        if not required:
+            return {}
         raise InputError(summary_path, "", "no JSON summary beside the plan (a plan written by ttpace optimize "
                          "has NAME.csv and NAME.json)") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(summary_path, "", f"not a plan summary ({exc})") from None
-    if not isinstance(summary, dict) or not isinstance(summary.get("params"), dict):
+    if not isinstance(summary, dict):
+        raise InputError(summary_path, "", "not a plan summary (a JSON object)")
+    return summary
+
+
+def read_plan(path):
+    """A plan written by ``ttpace optimize``: its table, its JSON summary and its model parameters."""
+    path = Path(path)
+    table = read_plan_csv(path)
+    summary = read_plan_summary(path)
+    summary_path = path.with_suffix(".json")
+    if not isinstance(summary.get("params"), dict):
         raise InputError(summary_path, "params", "missing; not a plan summary written by ttpace optimize")
     try:
         params = ph.ModelParams(**summary["params"])
     except TypeError as exc:
         raise InputError(summary_path, "params", f"not the parameters of this ttpace ({exc})") from None
     ph.check(params, str(summary_path))
-    numeric = table.copy()
-    for col in ("segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"):
-        if col not in table.columns:
-            raise InputError(path, "header", f"missing column {col}; not a plan written by ttpace optimize")
-        numeric[col] = _numbers(table, col, path, integer=col == "segment_id")
-    numeric["empty_at_m"] = pd.to_numeric(table.get("empty_at_m", pd.Series(np.nan, index=table.index)),
-                                          errors="coerce")
+    numeric = plan_numbers(table, ("segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"), path)
     return numeric, summary, params
 
 
