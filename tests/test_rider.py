@@ -1,4 +1,5 @@
 from datetime import datetime, timedelta, timezone
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -252,3 +253,14 @@ def test_ride_without_power(tmp_path, capsys):
     bad.write_bytes(b"not a fit file at all")
     assert cli(["mmp", str(bad), "-o", str(out)]) == 2
     assert "junk.fit" in capsys.readouterr().err and not out.exists()
+
+
+def test_card_beside_the_curve(tmp_path):
+    """``ttpace fit`` without --card takes NAME.yaml beside NAME.mmp.csv, and no card where there is none."""
+    from ttpace.rider import card_beside
+
+    riders = Path(__file__).resolve().parents[1] / "data" / "riders"
+    assert card_beside(riders / "ganna.mmp.csv") == riders / "ganna.yaml"
+    lone = tmp_path / "ganna.mmp.csv"
+    lone.write_text((riders / "ganna.mmp.csv").read_text())
+    assert card_beside(lone) is None

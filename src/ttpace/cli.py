@@ -96,13 +96,10 @@ def _course(args):
 
 
 def _fit(args):
-    from .rider import fit_rider
+    from .rider import card_beside, fit_rider
     from .tables import write_json
 
-    card = args.card
-    if card is None:
-        beside = Path(args.mmp).with_name(Path(args.mmp).name.replace(".mmp.csv", "") + ".yaml")
-        card = beside if beside.exists() else None
+    card = card_beside(args.mmp) if args.card is None else args.card
     check_paths({"mmp": args.mmp, "--card": card}, {"-o": args.output})
     result = fit_rider(args.mmp, card)
     write_json(result, args.output)
@@ -215,38 +212,23 @@ def _study(args):
 
 
 def _strategies(args):
-    import pandas as pd
-
     from . import plots
-    from .course import read_course
-    from .plans import read_plan
+    from .report import strategies_figure
 
     traces_in = [Path(f).with_suffix(".trace.parquet") for f in args.plans]
     check_paths({"--course": args.course, "--plans": args.plans, "traces": traces_in},
                 {"--figure": Path(args.figure).with_suffix(".png")})
-    course, _ = read_course(args.course)
-    plans, traces = {}, {}
-    for f, t in zip(args.plans, traces_in):
-        rider = Path(f).parent.parent.name
-        plans[rider] = read_plan(f)[0]
-        traces[rider] = pd.read_parquet(t)
-    plots.save(plots.strategies(course, plans, traces, args.name, args.weather), Path(args.figure))
+    plots.save(strategies_figure(args.course, args.plans, args.name, args.weather), Path(args.figure))
 
 
 def _plan_vs_curve(args):
-    import pandas as pd
-
     from . import plots
-    from .course import read_course
-    from .plans import read_plan
-    from .rider import read_fitted
+    from .report import plan_vs_curve_figure
 
     traces_in = [Path(f).with_suffix(".trace.parquet") for f in args.plans]
     check_paths({"--course": args.course, "--rider": args.rider, "--plans": args.plans, "traces": traces_in},
                 {"--figure": Path(args.figure).with_suffix(".png")})
-    course, _ = read_course(args.course)
-    traces = {f"{read_plan(f)[2].fatigue} fatigue model": pd.read_parquet(t) for f, t in zip(args.plans, traces_in)}
-    plots.save(plots.plan_vs_curve(course, traces, read_fitted(args.rider), args.name), Path(args.figure))
+    plots.save(plan_vs_curve_figure(args.course, args.rider, args.plans, args.name), Path(args.figure))
 
 
 def _laps(args):

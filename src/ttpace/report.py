@@ -189,6 +189,38 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
                           head_unit_files(plan_path))
 
 
+def plan_traces(plan_paths):
+    """Each plan of ``plan_paths`` (written by ``ttpace optimize``) with its trace
+    (``NAME.trace.parquet`` beside it): a list of (table, summary, params, trace)."""
+    from .plans import read_plan
+
+    return [(*read_plan(f), pd.read_parquet(Path(f).with_suffix(".trace.parquet"))) for f in plan_paths]
+
+
+def strategies_figure(course_path, plan_paths, name, weather):
+    """The riders' plans on one course (``ttpace strategies``); each plan's rider is the name of
+    the folder two levels up (``results/plans/COURSE/RIDER/WEATHER.csv``)."""
+    from . import plots
+    from .course import read_course
+
+    course, _ = read_course(course_path)
+    riders = [Path(f).parent.parent.name for f in plan_paths]
+    loaded = plan_traces(plan_paths)
+    return plots.strategies(course, {r: x[0] for r, x in zip(riders, loaded)},
+                            {r: x[3] for r, x in zip(riders, loaded)}, name, weather)
+
+
+def plan_vs_curve_figure(course_path, rider_path, plan_paths, name):
+    """Plans of one rider (one per fatigue model) against the rider's curve (``ttpace plan-vs-curve``)."""
+    from . import plots
+    from .course import read_course
+    from .rider import read_fitted
+
+    course, _ = read_course(course_path)
+    traces = {f"{params.fatigue} fatigue model": trace for _, _, params, trace in plan_traces(plan_paths)}
+    return plots.plan_vs_curve(course, traces, read_fitted(rider_path), name)
+
+
 def index_page(report_dir: Path, tables: list[Path]):
     """Markdown and HTML index of every figure (PNG) and table (Markdown) of the report."""
     figs = sorted((report_dir / "figures").glob("*.png")) + sorted((report_dir / "race-plans").glob("*.png"))

@@ -232,6 +232,14 @@ def fit_classic(mmp: pd.DataFrame, path="power curve") -> list[dict]:
     return rows
 
 
+def card_beside(mmp_path) -> Path | None:
+    """The rider card that goes with a power curve: ``NAME.yaml`` beside ``NAME.mmp.csv``
+    (the layout of data/riders), or None where there is none."""
+    mmp_path = Path(mmp_path)
+    card = mmp_path.with_name(mmp_path.name.removesuffix(".mmp.csv") + ".yaml")
+    return card if card.exists() else None
+
+
 def fit_rider(mmp_path, card_path=None) -> dict:
     """Everything the rider rule writes: Omni-PD fit, classic fits, provenance."""
     mmp_path = Path(mmp_path)
