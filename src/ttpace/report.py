@@ -198,8 +198,8 @@ def plan_traces(plan_paths):
 
 
 def strategies_figure(course_path, plan_paths, name, weather):
-    """The riders' plans on one course (``ttpace strategies``); each plan's rider is the name of
-    the folder two levels up (``results/plans/COURSE/RIDER/WEATHER.csv``)."""
+    """The riders' plans on one course (``ttpace plot-strategies``); each plan's rider is the name
+    of the folder two levels up (``results/paper-plans/RIDER/COURSE/WEATHER.csv``)."""
     from . import plots
     from .course import read_course
 
@@ -211,7 +211,7 @@ def strategies_figure(course_path, plan_paths, name, weather):
 
 
 def plan_vs_curve_figure(course_path, rider_path, plan_paths, name):
-    """Plans of one rider (one per fatigue model) against the rider's curve (``ttpace plan-vs-curve``)."""
+    """Plans of one rider (one per fatigue model) against the rider's curve (``ttpace plot-plan-vs-curve``)."""
     from . import plots
     from .course import read_course
     from .rider import read_fitted
