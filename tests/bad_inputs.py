@@ -129,6 +129,11 @@ def _export_plan(d, g, edit):
             str(d / "out" / "plan.fit")], "hand-plan.csv"
 
 
+def _export_fraction(d, g, fraction):
+    return (["export", str(g.plan), "--course", str(g.course), "--format", "fit-workout", "-o",
+             str(d / "out" / "plan.fit"), "--power-range-fraction", fraction], "--power-range-fraction")
+
+
 def _segments_file(d, g, edit):
     seg = _segs(g)
     seg = edit(seg)
@@ -306,6 +311,27 @@ CASES = {
     "export-plan-segment-backwards": lambda d, g: _export_plan(d, g, lambda r: r.assign(
         end_m=[r["start_m"].iloc[0]] + list(r["end_m"][1:]))),
     "export-plan-no-rows": lambda d, g: _export_plan(d, g, lambda r: r.iloc[:0]),
+    "export-output-over-the-plan": lambda d, g: (["export", str(g.plan), "--course", str(g.course), "--format",
+                                                  "fit-workout", "-o", str(g.plan)], "-o"),
+    "export-output-over-the-course": lambda d, g: (["export", str(g.plan), "--course", str(g.course), "--format",
+                                                    "fit-course", "-o", str(g.course)], "-o"),
+    "export-output-is-folder": lambda d, g: (["export", str(g.plan), "--course", str(g.course), "--format",
+                                              "fit-workout", "-o", str(d)], "-o"),
+    "export-power-range-nan": lambda d, g: _export_fraction(d, g, "nan"),
+    "export-power-range-negative": lambda d, g: _export_fraction(d, g, "-1"),
+    "export-power-range-5": lambda d, g: _export_fraction(d, g, "5"),
+    # ---- ttpace aero's own options (checked before the ride is read)
+    "aero-wind-inf": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card), "--wind-speed-mps", "inf"],
+                                   "--wind-speed-mps"),
+    "aero-wind-negative": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card), "--wind-speed-mps=-5"],
+                                        "--wind-speed-mps"),
+    "aero-wind-from-nan": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card), "--wind-speed-mps", "3",
+                                         "--wind-from-deg", "nan"], "--wind-from-deg"),
+    "aero-ride-without-power": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card)], g.gpx.name),
+    # ---- an output beside a checked one that is a folder: refused before anything is renamed
+    "course-svg-beside-png-is-folder": lambda d, g: (
+        (d / "out" / "course-road-segments.svg").mkdir(parents=True) or _course_cmd(d, g.gpx, "--name", "road"),
+        "course-road-segments.svg"),
     # ---- hand-edited segments
     "segments-gap": lambda d, g: _segments_file(d, g, lambda s: s.assign(start_m=s["start_m"] + (s.index == 1) * 50)),
     "segments-text": lambda d, g: _segments_file(d, g, lambda s: s.astype(object).assign(

@@ -125,6 +125,8 @@ def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_f
     from .geo import initial_bearing_deg
     from .rider import read_card
 
+    ph.check_field("wind_speed_mps", wind_speed_mps, "--wind-speed-mps")
+    ph.check_field("wind_from_deg", wind_from_deg, "--wind-from-deg")
     card = read_card(card_path)
     phys = ph.resolve(params or ph.ModelParams(), card)
     t, v, p, h, df, valid = ride_series(path, from_s, to_s)

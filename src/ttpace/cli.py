@@ -120,6 +120,10 @@ def _aero(args):
     from . import plots
     from .aero import describe, fit_aero, virtual_elevation_figure
 
+    figure = Path(args.figure) if args.figure else None
+    check_paths({"ride": args.ride, "--rider-card": args.rider_card},
+                {"--figure": figure and figure.with_suffix(".png"),
+                 "--figure (SVG)": figure and figure.with_suffix(".svg")})
     result = fit_aero(args.ride, args.rider_card, args.from_s, args.to_s, args.wind_speed_mps, args.wind_from_deg)
     if args.figure:
         plots.save(virtual_elevation_figure(result), Path(args.figure), metadata={"ride": args.ride})
@@ -129,6 +133,7 @@ def _aero(args):
 def _export(args):
     from .export import export_plan
 
+    check_paths({"plan": args.plan, "--course": args.course}, {"-o": args.output})
     print(json.dumps(export_plan(args.plan, args.course, args.format, args.output, args.rider_name,
                                  args.course_name, args.power_range_fraction)))
 

@@ -36,6 +36,8 @@ from .errors import InputError, atomic_output
 #: Power meters are accurate to ±1-2 % and head units compare a 3 s average; ±3 % (±14 W at
 #: 450 W) beeps at a real miss, not at every pedal-stroke fluctuation.
 POWER_RANGE_FRACTION = 0.03
+#: Widest target a step may have: beyond ±50 % of the plan a head unit's alarm means nothing.
+MAX_POWER_RANGE_FRACTION = 0.5
 #: FIT ``workout_power``: a value of 1000 + W means W watts (below 1000: % of FTP).
 FIT_POWER_OFFSET_W = 1000
 #: Course timestamps start here: only their differences (the plan's times) mean anything.
@@ -50,7 +52,7 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
     ``ttpace optimize`` writes, or the same columns by hand) and its JSON summary, ``{}`` if
     none is beside it. Powers within :func:`ttpace.plans.plan_power_w`'s range, times and
     positions not negative, every segment ending after it starts."""
-    from .plans import plan_numbers, plan_power_w, read_plan_csv, read_plan_summary
+    from .plans import plan_numbers, plan_power_w, read_plan_csv, read_plan_summary, shown
 
     path = Path(path)
     plan = plan_numbers(read_plan_csv(path), PLAN_COLUMNS, path)
@@ -58,7 +60,7 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
     for col in ("start_m", "split_time_s"):
         if (plan[col] < 0).any():
             i = int(np.flatnonzero(plan[col] < 0)[0])
-            raise InputError(path, f"row {i + 2}, column {col}", f"must be >= 0, got {plan[col].iloc[i]!r}")
+            raise InputError(path, f"row {i + 2}, column {col}", f"must be >= 0, got {shown(plan[col].iloc[i])}")
     if not (plan["end_m"] > plan["start_m"]).all():
         i = int(np.flatnonzero(~(plan["end_m"] > plan["start_m"]))[0])
         raise InputError(path, f"row {i + 2}", "a segment must end after it starts")
@@ -208,6 +210,9 @@ def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_nam
 
     if fmt not in FORMATS:
         raise InputError("--format", fmt, f"unknown format (known: {', '.join(FORMATS)})")
+    if not 0.0 <= fraction <= MAX_POWER_RANGE_FRACTION:  # also refuses NaN
+        raise InputError("--power-range-fraction", str(fraction), f"must be from 0 to {MAX_POWER_RANGE_FRACTION:g} "
+                         "(the step's target is the plan ± this fraction of it; wider is no target)")
     plan, summary = read_plan(plan_path)
     course, _ = read_course(course_path)
     length = float(course["distance_m"].iloc[-1])

@@ -196,7 +196,9 @@ def read_ride(path) -> Ride:
         ride = read_fit(path)
     else:
         raise InputError(path, "", "unknown ride format (expected .gpx or .fit)")
-    ride.data = ride.data.sort_values("time_s", kind="stable").reset_index(drop=True)
+    # Numbers throughout, NaN where nothing was logged (a GPX without power has None there).
+    data = ride.data.apply(pd.to_numeric, errors="coerce").astype(float)
+    ride.data = data.sort_values("time_s", kind="stable").reset_index(drop=True)
     return ride
 
 

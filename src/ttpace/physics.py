@@ -378,24 +378,30 @@ def check(p: ModelParams, where="model parameters"):
         v = getattr(p, name)
         if not (isinstance(v, (bool, np.bool_)) or (v is None and name == "apparent_wind")):
             raise InputError(where, name, f"must be true or false, got {v!r}")
-    for name, (lo, hi, lo_in, hi_in, reason) in PARAM_RANGES.items():
-        v = getattr(p, name)
-        if v is None:
-            continue
-        if name == "substeps":
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                raise InputError(where, name, f"must be a whole number, got {v!r}")
-        elif isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise InputError(where, name, f"must be a number, got {v!r}")
-        v = float(v)
-        if math.isnan(v) or (math.isinf(v) and not math.isinf(hi)):
-            raise InputError(where, name, f"must be a finite number, got {v}")
-        if v < lo or v > hi or (v == lo and not lo_in) or (v == hi and not hi_in):
-            lb, hb = "[" if lo_in else "(", "]" if hi_in else ")"
-            raise InputError(where, name, f"{v:g} is outside {lb}{lo:g}, {hi:g}{hb}: {reason}")
+    for name in PARAM_RANGES:
+        check_field(name, getattr(p, name), where)
     if p.start_speed_mps <= p.stall_speed_mps:
         raise InputError(where, "start_speed_mps", f"must exceed stall_speed_mps ({p.stall_speed_mps:g}), "
                          f"got {p.start_speed_mps:g}")
+
+
+def check_field(name, v, where="model parameters"):
+    """One model parameter ``name`` = ``v`` against its type and range (:data:`PARAM_RANGES`),
+    for a value given outside ModelParams too (``ttpace aero --wind-speed-mps``); None passes."""
+    lo, hi, lo_in, hi_in, reason = PARAM_RANGES[name]
+    if v is None:
+        return
+    if name == "substeps":
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InputError(where, name, f"must be a whole number, got {v!r}")
+    elif isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise InputError(where, name, f"must be a number, got {v!r}")
+    v = float(v)
+    if math.isnan(v) or (math.isinf(v) and not math.isinf(hi)):
+        raise InputError(where, name, f"must be a finite number, got {v}")
+    if v < lo or v > hi or (v == lo and not lo_in) or (v == hi and not hi_in):
+        lb, hb = "[" if lo_in else "(", "]" if hi_in else ")"
+        raise InputError(where, name, f"{v:g} is outside {lb}{lo:g}, {hi:g}{hb}: {reason}")
 
 
 def check_power_w(value, where="--power") -> float:

@@ -171,6 +171,14 @@ def read_plan_csv(path) -> pd.DataFrame:
     return read_text_csv(path, "plan CSV", skipinitialspace=True)
 
 
+def shown(value) -> str:
+    """A table cell as a message shows it: text quoted as it was written, a number as a number
+    (not numpy's ``np.float64(...)``)."""
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return f"{float(value):g}"
+    return repr(value)
+
+
 def _numbers(plan, col, path, integer=False):
     text = plan[col]
     num = pd.to_numeric(text.str.strip() if text.dtype == object else text, errors="coerce").to_numpy(float)
@@ -178,7 +186,7 @@ def _numbers(plan, col, path, integer=False):
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         what = "a whole number" if integer else "a finite number"
-        raise InputError(path, f"row {i + 2}, column {col}", f"must be {what}, got {plan[col].iloc[i]!r}")
+        raise InputError(path, f"row {i + 2}, column {col}", f"must be {what}, got {shown(plan[col].iloc[i])}")
     return num
 
 
@@ -195,7 +203,7 @@ def plan_power_w(plan, path) -> np.ndarray:
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(path, f"row {i + 2}, column power_w",
-                         f"must be between 0 and {MAX_PLAN_POWER_W:.0f} W, got {plan['power_w'].iloc[i]!r}")
+                         f"must be between 0 and {MAX_PLAN_POWER_W:.0f} W, got {shown(plan['power_w'].iloc[i])}")
     if len(pw) == 0:
         raise InputError(path, "", "the plan has no rows")
     return pw

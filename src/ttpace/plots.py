@@ -116,8 +116,9 @@ def _hms(seconds):
         else f"{int(seconds // 60)}:{seconds % 60:04.1f}"
 
 
-def strategies(course, plans: dict, traces: dict, name, weather):
-    """Power by segment over the elevation profile, and the energy trace, for each rider."""
+def strategies(course, plans: dict, traces: dict, name, weather, fatigue=None):
+    """Power by segment over the elevation profile, and the energy trace, for each rider;
+    ``fatigue``, the fatigue model the plans were made in, goes in the title."""
     fig, (ax, axe) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, height_ratios=[3, 1.4])
     km = course["distance_m"] / 1000
     ax.fill_between(km, course["elevation_m"], course["elevation_m"].min() - 5, color="0.88")
@@ -135,7 +136,8 @@ def strategies(course, plans: dict, traces: dict, name, weather):
     axp.legend(loc="upper right", fontsize=8, title="finishing time")
     axe.set(xlabel="distance [km]", ylabel="energy E", ylim=(-0.03, 1.03))
     axe.grid(alpha=0.3)
-    ax.set_title(f"{name}, {weather}: optimised power per segment and the energy it leaves")
+    model = f", {fatigue} fatigue model" if fatigue else ""
+    ax.set_title(f"{name}, {weather}{model}: optimised power per segment and the energy it leaves")
     return fig
 
 

@@ -43,14 +43,28 @@ def all_or_nothing():
     try:
         yield pending
     except BaseException:
-        for tmp, _ in pending:
-            with contextlib.suppress(OSError):
-                os.remove(tmp)
+        _remove_all(pending)
         raise
     finally:
         _transaction.reset(token)
-    for tmp, target in pending:
-        os.replace(tmp, target)
+    # A target that is a folder (say the SVG beside a checked PNG, or the Markdown beside a
+    # checked CSV) would fail its rename after others were done: refuse it before any.
+    blocked = next((target for _, target in pending if Path(target).is_dir()), None)
+    if blocked is not None:
+        _remove_all(pending)
+        raise InputError(blocked, "", "is a folder; the output cannot be written there (nothing was written)")
+    for i, (tmp, target) in enumerate(pending):
+        try:
+            os.replace(tmp, target)
+        except OSError as exc:
+            _remove_all(pending[i:])
+            raise InputError(target, "", f"cannot be written ({exc.strerror})") from None
+
+
+def _remove_all(pending):
+    for tmp, _ in pending:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
 
 
 def _writable(path: Path, option: str):

@@ -150,7 +150,8 @@ SECTIONS = [
     ("Segments", "course-", "-segments", "Segment boundaries at extremes of elevation and slope, over the profile."),
     ("Riders (paper Figure 4)", "riders-power-duration", "",
      "Omni-PD power-duration curves and the published efforts they fit."),
-    ("Strategies", "strategy-", "", "Optimised power per segment of every rider, over the profile, with energy."),
+    ("Strategies", "strategy-", "", "Optimised power per segment of every rider, over the profile, with energy: "
+     "the paper's strategy figure, plans made and raced with the paper's fatigue model (not the race plans')."),
     ("Wind sensitivity (paper heat maps)", "wind-grid-", "", "A plan raced in other winds: time minus calm time."),
     ("Random winds", "random-winds-", "", "Finishing times in 10,000 random winds, direction and speed uniform."),
     ("Missed targets", "missed-targets-", "", "Finishing times when every segment misses its target by N(0, (P/50)²)."),
@@ -206,8 +207,9 @@ def strategies_figure(course_path, plan_paths, name, weather):
     course, _ = read_course(course_path)
     riders = [Path(f).parent.parent.name for f in plan_paths]
     loaded = plan_traces(plan_paths)
+    fatigue = ", ".join(sorted({params.fatigue for _, _, params, _ in loaded}))
     return plots.strategies(course, {r: x[0] for r, x in zip(riders, loaded)},
-                            {r: x[3] for r, x in zip(riders, loaded)}, name, weather)
+                            {r: x[3] for r, x in zip(riders, loaded)}, name, weather, fatigue)
 
 
 def plan_vs_curve_figure(course_path, rider_path, plan_paths, name):
