@@ -180,6 +180,13 @@ def dynamic_programming(model: RaceModel, levels, max_labels=1000, energy_bins=4
 MIN_ROUND_GAIN = 1e-6
 #: Multiples of a winning move tried along it (a line search) in the follow-up batch.
 _REPEATS = (2, 3, 4, 6, 8)
+#: Up to this many segments the refinement moves watts between every pair of segments
+#: (Tokyo has 32-39); beyond, only between segments at most this many apart, so that a
+#: round costs 2·W·S races, not S² (a 180 km course cut in 400 segments: 26,000, not 160,000).
+PAIR_WINDOW_SEGMENTS = 64
+#: Most powers (candidates x segments) raced in one simulator call: bounds the memory of a
+#: round (32 MB of powers, about 0.3 GB with the kernel's own arrays) whatever the course.
+_MAX_BATCH_VALUES = 4_000_000
 
 
 def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), max_rounds=400,
@@ -198,7 +205,9 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
     best of both batches is kept. A simulator call costs much more than one more race
     in it (the kernel's fixed cost per call is that of about 200 races), so the second
     batch costs a fraction of a round and saves many. Costs a round: S² + S races of
-    the whole course (S segments) in one call, plus at most 60 in another.
+    the whole course (S segments), plus at most 60; above :data:`PAIR_WINDOW_SEGMENTS`
+    segments only pairs at most that far apart, about 2·64·S races. Raced in calls of at
+    most :data:`_MAX_BATCH_VALUES` powers; a bar shows the rounds when run by hand.
     """
     t0 = time.perf_counter()
     p = plan.power_w.astype(float).copy()
@@ -206,34 +215,45 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
     s = p.size
     lo, hi = bounds_w if bounds_w is not None else (0.3 * model.cp_w, float(model.rider["pmax_w"]))
     ii, jj = np.meshgrid(np.arange(s), np.arange(s), indexing="ij")
-    off = ii != jj
+    off = (ii != jj) & ((s <= PAIR_WINDOW_SEGMENTS) | (np.abs(ii - jj) <= PAIR_WINDOW_SEGMENTS))
     ii, jj = ii[off], jj[off]
     singles = np.column_stack([np.arange(s)] * 2)
     moved = np.concatenate([np.column_stack([ii, jj]), singles, singles])  # the segments each candidate moves
+    # Candidate c moves +step on segment up[c] and -step on down[c] (-1: none).
+    up = np.concatenate([ii, np.arange(s), np.full(s, -1)])
+    down = np.concatenate([jj, np.full(s, -1), np.arange(s)])
+    chunk = max(1, _MAX_BATCH_VALUES // s)
+
+    def candidates(p, step, rows):
+        cand = np.repeat(p[None, :], rows.size, axis=0)
+        r = np.arange(rows.size)
+        u, d = up[rows], down[rows]
+        cand[r[u >= 0], u[u >= 0]] += step
+        cand[r[d >= 0], d[d >= 0]] -= step
+        return np.clip(cand, lo, hi)
+
     rounds = races = 0
+    bar = tqdm(total=max_rounds, desc="refinement", unit="round", leave=False, disable=not sys.stderr.isatty())
     for step in steps_w:
         previous = None  # the plan before the last round of this step
         while rounds < max_rounds:
             rounds += 1
-            cand = np.repeat(p[None, :], ii.size + 2 * s, axis=0)
-            cand[np.arange(ii.size), ii] += step
-            cand[np.arange(ii.size), jj] -= step
-            cand[ii.size + np.arange(s), np.arange(s)] += step
-            cand[ii.size + s + np.arange(s), np.arange(s)] -= step
-            cand = np.clip(cand, lo, hi)
-            t = model.simulate(cand).finish_time_s
-            races += cand.shape[0]
+            bar.update(1)
+            bar.set_postfix_str(f"step {step:g} W, {best:.1f} s")
+            t = np.concatenate([model.simulate(candidates(p, step, rows)).finish_time_s
+                                for rows in np.array_split(np.arange(up.size), -(-up.size // chunk))])
+            races += up.size
             faster = np.flatnonzero(t < best - 1e-9)
             if faster.size == 0:
                 break
             j = int(np.argmin(t))
-            best_t, best_p = float(t[j]), cand[j]
+            best_t, best_p = float(t[j]), candidates(p, step, np.array([j]))[0]
             used, picked = np.zeros(s, bool), []
             for c in faster[np.argsort(t[faster])]:
                 if not used[moved[c]].any():
                     used[moved[c]] = True
                     picked.append(c)
-            moves = cand[picked] - p
+            moves = candidates(p, step, np.array(picked, dtype=int)) - p
             follow = [p + f * moves[q] for q in range(min(4, len(picked))) for f in _REPEATS]
             follow += [p + f * moves[:m].sum(axis=0) for m in (2, 4, 8, 16, s) if m <= len(picked) for f in (1, 2)]
             if previous is not None:  # the last two rounds' moves together, repeated: a zigzag becomes a stride
@@ -249,6 +269,7 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
             gain, best, p = best - best_t, best_t, best_p
             if gain < min_gain * best and step != steps_w[-1]:
                 break
+    bar.close()
     final = _finish(model, p)
     return Plan(p, final, plan.method + "+refine", plan.wall_time_s + time.perf_counter() - t0,
                 {**plan.settings, "refine_rounds": rounds, "refine_steps_w": list(steps_w),
