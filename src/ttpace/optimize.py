@@ -17,8 +17,9 @@ Cost, with S segments, L levels, C cells of the course:
 ``tree_search``: S·L·(n + 1) races of the remaining segments, about n·L·C·S/2 cell steps.
 ``dynamic_programming``: at most max_labels·L races of one segment per segment, about
 max_labels·L·C cell steps, plus the Pareto filter, O(N²/512) per boundary for N labels.
-``refine``: per round S² + S races of the whole course in one simulator call, and at
-most 60 in a second; at most max_rounds rounds (46 on Tokyo's 32 segments).
+``refine``: per round S² + S races of the whole course (above 64 segments about 130·S:
+moves only between segments at most 64 apart), in calls of at most 4e6 powers, and at
+most 60 in a second call; at most max_rounds rounds (46 on Tokyo's 32 segments).
 ``brute_force``: L^S races of the whole course.
 """
 
