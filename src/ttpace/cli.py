@@ -18,7 +18,6 @@ import argparse
 import json
 import logging
 import sys
-from dataclasses import asdict
 from pathlib import Path
 
 from . import config as cfgmod
@@ -151,20 +150,16 @@ def _riders_report(args):
 
 
 def _simulate(args):
-    from . import plans
+    from .plans import simulate_plan
     from .provenance import dumps
-    from .simulate import summary
 
     check_paths({**_model_inputs(args), "--plan": args.plan}, {"--trace": args.trace})
     cfg = _config(args)
-    model, powers = plans.simulation_inputs(args.course, args.rider, args.rider_card, args.segments,
-                                            _params(args, cfg), args.plan, args.power)
-    res = model.simulate(powers, splits=True)
-    out = summary(model, powers, res)
-    out["params"] = asdict(model.params)
-    if args.trace:
+    out, trace = simulate_plan(args.course, args.rider, args.rider_card, args.segments, _params(args, cfg),
+                               args.plan, args.power, trace=bool(args.trace))
+    if trace is not None:
         with atomic_output(args.trace) as tmp:
-            model.trace(powers[0]).to_csv(tmp, index=False, float_format="%.6g")
+            trace.to_csv(tmp, index=False, float_format="%.6g")
     if args.json:
         print(dumps(out))
     else:
@@ -259,19 +254,15 @@ def _plans_table(args):
 
 
 def _convergence(args):
-    from . import plots, studies
-    from .plans import levels_w
+    from . import plots
+    from .studies import run_convergence
     from .tables import write_csv_md, write_parquet
 
     check_paths(_model_inputs(args), {"-o": args.output, "--table": Path(args.table).with_suffix(".csv"),
                                       "--figure": Path(args.figure).with_suffix(".png")})
     cfg = _config(args)
-    model = _load_model(args, _params(args, cfg))
-    levels = levels_w(cfg.optimizer, model.cp_w)
-    conv = cfg.studies.convergence
-    df = studies.convergence(model, levels, conv.n, cfg.optimizer.tree.k, cfg.optimizer.seed, repeats=conv.repeats)
-    write_parquet(df, Path(args.output), {"course": args.course, "rider": args.rider, "seed": cfg.optimizer.seed,
-                                          "levels_w": levels.tolist(), "k": cfg.optimizer.tree.k})
+    df, meta = run_convergence(args.course, args.rider, args.rider_card, args.segments, _params(args, cfg), cfg)
+    write_parquet(df, Path(args.output), meta)
     write_csv_md(df, Path(args.table))
     plots.save(plots.convergence(df, args.name), Path(args.figure))
 

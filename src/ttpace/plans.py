@@ -309,6 +309,21 @@ def read_plan_summary(path, required=True) -> dict:
     return summary
 
 
+def simulate_plan(course_path, rider_path, card_path, segments_path, params, plan_path=None, power_w=None,
+                  trace=False):
+    """What ``ttpace simulate`` reports: the race of a plan (or one power throughout) as the
+    JSON-ready :func:`ttpace.simulate.summary` with the model's parameters, and its trace
+    (a DataFrame, or None)."""
+    from dataclasses import asdict
+
+    from .simulate import summary
+
+    model, powers = simulation_inputs(course_path, rider_path, card_path, segments_path, params, plan_path, power_w)
+    out = summary(model, powers, model.simulate(powers, splits=True))
+    out["params"] = asdict(model.params)
+    return out, (model.trace(powers[0]) if trace else None)
+
+
 def read_plan(path):
     """A plan written by ``ttpace optimize``: its table, its JSON summary and its model parameters."""
     path = Path(path)

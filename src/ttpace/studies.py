@@ -97,6 +97,20 @@ def rain_table(build_model, plans: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def run_convergence(course_path, rider_path, card_path, segments_path, params, cfg):
+    """What ``ttpace convergence`` writes: :func:`convergence` at the config's n, k, seed and
+    levels, and the metadata of its table."""
+    from .plans import levels_w
+    from .simulate import load_model
+
+    model = load_model(course_path, rider_path, card_path, segments_path, params)
+    levels = levels_w(cfg.optimizer, model.cp_w)
+    conv, k, seed = cfg.studies.convergence, cfg.optimizer.tree.k, cfg.optimizer.seed
+    df = convergence(model, levels, conv.n, k, seed, repeats=conv.repeats)
+    return df, {"course": str(course_path), "rider": str(rider_path), "seed": seed, "levels_w": levels.tolist(),
+                "k": k}
+
+
 def convergence(model: RaceModel, levels, ns, k: int, seed: int, repeats: int = 1) -> pd.DataFrame:
     """Tree search at several n against the better optimiser: time, wall time, gap.
 
