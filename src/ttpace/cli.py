@@ -87,10 +87,8 @@ def _course(args):
     with atomic_output(seg_path) as tmp:
         segments.to_csv(tmp, index=False, float_format="%.10g")
     md = {"source": meta["source_file"], "sha256": meta["source_sha256"]}
-    if figures:
-        plots.save(plots.course_3d(course, name), figures["3d"], metadata=md)
-        plots.save(plots.course_radius(course, name), figures["radius"], metadata=md)
-        plots.save(plots.course_segments(course, segments, name), figures["segments"], metadata=md)
+    for kind, fig in (plots.course_figures(course, segments, name) if figures else {}).items():
+        plots.save(fig, figures[kind], metadata=md)
     print(json.dumps({k: meta[k] for k in ("total_length_m", "elevation_gain_m", "n_segments")}))
 
 

@@ -116,6 +116,12 @@ def _hms(seconds):
         else f"{int(seconds // 60)}:{seconds % 60:04.1f}"
 
 
+def course_figures(course, segments, name) -> dict:
+    """The course stage's three figures, by kind (``3d``, ``radius``, ``segments``)."""
+    return {"3d": course_3d(course, name), "radius": course_radius(course, name),
+            "segments": course_segments(course, segments, name)}
+
+
 def strategies(course, plans: dict, traces: dict, name, weather, fatigue=None):
     """Power by segment over the elevation profile, and the energy trace, for each rider;
     ``fatigue``, the fatigue model the plans were made in, goes in the title."""
