@@ -80,7 +80,7 @@ def test_cli_laps_sum_to_the_plan_and_refuse_bad_lap_starts(tmp_path, capsys):
 
     assert cli(["course", "data/tracks/demo-park-loop.gpx", "-o", str(tmp_path / "c.parquet")]) == 0
     assert cli(["fit", "data/riders/vanderpoel.mmp.csv", "-o", str(tmp_path / "r.json")]) == 0
-    plan = tmp_path / "plan.csv"
+    plan = tmp_path / "vanderpoel" / "park" / "calm.csv"  # the results layout names the rider
     assert cli(["optimize", "--course", str(tmp_path / "c.parquet"), "--rider", str(tmp_path / "r.json"),
                 "--rider-card", "data/riders/vanderpoel.yaml", "--method", "tree", "--n", "30", "--k", "3",
                 "--levels", "350,400,450,500", "-o", str(plan)]) == 0
@@ -88,6 +88,7 @@ def test_cli_laps_sum_to_the_plan_and_refuse_bad_lap_starts(tmp_path, capsys):
     assert cli(["laps", "--course", str(tmp_path / "c.parquet"), "--plans", str(plan), "--lap-starts", "0,1500",
                 "--table", str(table)]) == 0
     laps = pd.read_csv(table.with_suffix(".csv"))
+    assert laps["rider"].tolist() == ["vanderpoel", "vanderpoel"] and laps["lap"].tolist() == [1, 2]
     trace = pd.read_parquet(plan.with_suffix(".trace.parquet"))
     # The laps tile the race: their times add up to the finish, their work to the trace's (rounding
     # of the CSV's six digits: 1e-5).

@@ -183,15 +183,16 @@ def plan_name(plan_path, course_path, summary: dict, rider_name=None, course_nam
     """"RIDER COURSE": as given, else the plan's rider card name (or its folder RIDER/COURSE/WEATHER.csv)
     and the course file's name."""
     from .course import course_name as name_of_course
+    from .plans import plan_place
     from .rider import read_card
 
     path = Path(plan_path)
     if rider_name is None:
         card = summary.get("inputs", {}).get("rider_card", {}).get("file")
         try:
-            rider_name = read_card(card).name if card else path.parent.parent.name
+            rider_name = read_card(card).name if card else plan_place(path)[0]
         except InputError:  # the card moved since the plan was made: the plan's folder still names the rider
-            rider_name = path.parent.parent.name
+            rider_name = plan_place(path)[0]
     return f"{rider_name} {course_name or name_of_course(course_path)}"
 
 

@@ -119,6 +119,12 @@ def power_variation(table: pd.DataFrame) -> float | None:
     return float(np.sqrt(np.average((p - mean) ** 2, weights=t)) / mean)
 
 
+def plan_place(path) -> tuple[str, str, str]:
+    """(rider, course, weather) of a plan in the results layout, ``RIDER/COURSE/WEATHER.csv``."""
+    path = Path(path)
+    return path.parent.parent.name, path.parent.name, path.stem
+
+
 def plans_summary_table(plan_paths) -> pd.DataFrame:
     """One row a plan (``RIDER/COURSE/WEATHER.csv`` with its JSON beside it): its time and
     its checks, for the report: the hardest effort against the rider's curve, the time
@@ -130,7 +136,7 @@ def plans_summary_table(plan_paths) -> pd.DataFrame:
         table, summary, params = read_plan(f)
         hardest = summary.get("hardest_effort") or {}
         rows.append({
-            "rider": f.parent.parent.name, "course": f.parent.name, "weather": f.stem, "fatigue": params.fatigue,
+            **dict(zip(("rider", "course", "weather"), plan_place(f))), "fatigue": params.fatigue,
             "finish_time_s": summary.get("finish_time_s"),
             "hardest_effort_s": hardest.get("duration_s"), "hardest_effort_ratio": hardest.get("ratio"),
             "within_curve": summary.get("within_curve"),
@@ -441,7 +447,8 @@ def plans_lap_table(course: pd.DataFrame, plan_paths, starts_m=None) -> pd.DataF
     """The lap table of each plan (its trace beside it) on one course, one row a lap.
 
     ``starts_m``: where the laps start [m]; by default found from the track
-    (:func:`lap_starts_m`). Each row also names the plan's fatigue model and finishing time.
+    (:func:`lap_starts_m`). Each row also names the plan's rider (:func:`plan_place`), optimiser,
+    fatigue model and finishing time.
     """
     starts = lap_starts_m(course) if starts_m is None else np.asarray(starts_m, float)
     length = float(course["distance_m"].iloc[-1])
@@ -460,5 +467,6 @@ def plans_lap_table(course: pd.DataFrame, plan_paths, starts_m=None) -> pd.DataF
         table.insert(0, "finish_time_s", summary["finish_time_s"])
         table.insert(0, "fatigue_model", params.fatigue)
         table.insert(0, "optimizer", summary.get("optimizer", ""))
+        table.insert(0, "rider", plan_place(path)[0])
         rows.append(table)
     return pd.concat(rows, ignore_index=True)

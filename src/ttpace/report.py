@@ -203,9 +203,10 @@ def strategies_figure(course_path, plan_paths, name, weather):
     of the folder two levels up (``results/paper-plans/RIDER/COURSE/WEATHER.csv``)."""
     from . import plots
     from .course import read_course
+    from .plans import plan_place
 
     course, _ = read_course(course_path)
-    riders = [Path(f).parent.parent.name for f in plan_paths]
+    riders = [plan_place(f)[0] for f in plan_paths]
     loaded = plan_traces(plan_paths)
     fatigue = ", ".join(sorted({params.fatigue for _, _, params, _ in loaded}))
     return plots.strategies(course, {r: x[0] for r, x in zip(riders, loaded)},

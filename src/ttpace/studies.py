@@ -285,10 +285,11 @@ def read_summaries(paths) -> dict:
     import json
 
     from .errors import InputError
+    from .plans import plan_place
 
     merged = {}
     for f in paths:
-        key = (Path(f).parent.parent.name, Path(f).parent.name)
+        key = plan_place(f)[:2]
         try:
             merged.setdefault(key, {}).update(json.loads(Path(f).read_text()))
         except (OSError, ValueError) as exc:
