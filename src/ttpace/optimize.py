@@ -183,7 +183,7 @@ MIN_ROUND_GAIN = 1e-6
 _REPEATS = (2, 3, 4, 6, 8)
 #: Up to this many segments the refinement moves watts between every pair of segments
 #: (Tokyo has 32-39); beyond, only between segments at most this many apart, so that a
-#: round costs 2·W·S races, not S² (a 180 km course cut in 400 segments: 26,000, not 160,000).
+#: round costs about 2·W·S races, not S² (a 180 km course cut in 400 segments: 47,000, not 160,000).
 PAIR_WINDOW_SEGMENTS = 64
 #: Most powers (candidates x segments) raced in one simulator call: bounds the memory of a
 #: round (32 MB of powers, about 0.3 GB with the kernel's own arrays) whatever the course.
