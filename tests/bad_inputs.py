@@ -236,6 +236,8 @@ CASES = {
     "optimize-levels-text": lambda d, g: (_optimize(d, g, "--levels", "400,abc"), "--levels"),
     "optimize-levels-one": lambda d, g: (_optimize(d, g, "--levels", "400"), "--levels"),
     "optimize-levels-stall": lambda d, g: (_optimize(d, g, "--levels", "1,2"), "--levels"),
+    "optimize-cp-fraction-levels-stall": lambda d, g: (
+        _optimize(d, g, "--low-cp-fraction", "0.005", "--high-cp-fraction", "0.01"), "--high-cp-fraction"),
     "optimize-low-fraction-negative": lambda d, g: (_optimize(d, g, "--low-cp-fraction", "-1"), "--low-cp-fraction"),
     "optimize-fractions-reversed": lambda d, g: (
         _optimize(d, g, "--low-cp-fraction", "1.2", "--high-cp-fraction", "0.9"), "fraction"),

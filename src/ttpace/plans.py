@@ -84,7 +84,7 @@ def make_plan(model, opt: OptimizerConfig, inputs: dict):
     from .optimize import optimise, plan_table, time_lost_in_corners_s
 
     levels = levels_w(opt, model.cp_w)
-    check_reachable(model, levels)
+    check_reachable(model, levels, "--levels" if opt.levels.power_w is not None else "--high-cp-fraction")
     plan = optimise(model, opt.method, levels, n=opt.tree.n, k=opt.tree.k, seed=opt.seed)
     trace = model.trace(plan.power_w)
     table = plan_table(model, plan, trace)
