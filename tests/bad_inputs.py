@@ -134,6 +134,15 @@ def _export_fraction(d, g, fraction):
              str(d / "out" / "plan.fit"), "--power-range-fraction", fraction], "--power-range-fraction")
 
 
+def _plan_with_broken_trace(d, g):
+    """The good plan and its summary in ``d``, with a trace beside them that is not Parquet."""
+    for suffix in (".csv", ".json"):
+        (d / f"calm{suffix}").write_text(g.plan.with_suffix(suffix).read_text())
+    (d / "calm.trace.parquet").write_text("not parquet")
+    return (["plot-plan-vs-curve", "--course", str(g.course), "--rider", str(g.rider), "--plans", str(d / "calm.csv"),
+             "--name", "x", "--figure", str(d / "out" / "f")], "calm.trace.parquet")
+
+
 def _segments_file(d, g, edit):
     seg = _segs(g)
     seg = edit(seg)
@@ -334,6 +343,7 @@ CASES = {
     "course-svg-beside-png-is-folder": lambda d, g: (
         (d / "out" / "course-road-segments.svg").mkdir(parents=True) or _course_cmd(d, g.gpx, "--name", "road"),
         "course-road-segments.svg"),
+    "plot-plan-vs-curve-trace-not-parquet": _plan_with_broken_trace,
     # ---- hand-edited segments
     "segments-gap": lambda d, g: _segments_file(d, g, lambda s: s.assign(start_m=s["start_m"] + (s.index == 1) * 50)),
     "segments-text": lambda d, g: _segments_file(d, g, lambda s: s.astype(object).assign(

@@ -330,6 +330,15 @@ def simulate_plan(course_path, rider_path, card_path, segments_path, params, pla
     return out, (model.trace(powers[0]) if trace else None)
 
 
+def read_plan_trace(path) -> pd.DataFrame:
+    """The trace written beside plan ``path`` by ``ttpace optimize`` (``NAME.trace.parquet``)."""
+    trace_path = Path(path).with_suffix(".trace.parquet")
+    try:
+        return pd.read_parquet(trace_path)
+    except (OSError, ValueError) as exc:
+        raise InputError(trace_path, "", f"not a plan trace ({str(exc).splitlines()[0]})") from None
+
+
 def read_plan(path):
     """A plan written by ``ttpace optimize``: its table, its JSON summary and its model parameters."""
     path = Path(path)
@@ -458,12 +467,7 @@ def plans_lap_table(course: pd.DataFrame, plan_paths, starts_m=None) -> pd.DataF
     rows = []
     for path in plan_paths:
         _, summary, params = read_plan(path)
-        trace_path = Path(path).with_suffix(".trace.parquet")
-        try:
-            trace = pd.read_parquet(trace_path)
-        except (OSError, ValueError) as exc:
-            raise InputError(trace_path, "", f"not a plan trace ({str(exc).splitlines()[0]})") from None
-        table = lap_table(trace, starts)
+        table = lap_table(read_plan_trace(path), starts)
         table.insert(0, "finish_time_s", summary["finish_time_s"])
         table.insert(0, "fatigue_model", params.fatigue)
         table.insert(0, "optimizer", summary.get("optimizer", ""))

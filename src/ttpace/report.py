@@ -193,9 +193,9 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
 def plan_traces(plan_paths):
     """Each plan of ``plan_paths`` (written by ``ttpace optimize``) with its trace
     (``NAME.trace.parquet`` beside it): a list of (table, summary, params, trace)."""
-    from .plans import read_plan
+    from .plans import read_plan, read_plan_trace
 
-    return [(*read_plan(f), pd.read_parquet(Path(f).with_suffix(".trace.parquet"))) for f in plan_paths]
+    return [(*read_plan(f), read_plan_trace(f)) for f in plan_paths]
 
 
 def strategies_figure(course_path, plan_paths, name, weather):

@@ -449,6 +449,7 @@ def _advance(v, t, e, e_min, work, coast, stalled, power, rc, rl, rc0, rl0, wind
                 h = x1 - x0
                 b_mid = _bound(x0 + 0.5 * h, h_cell, cap, next2, b2)
                 b_end = _bound(x1, h_cell, cap, next2, b2)
+                # Two call sites, because the literal True or False is what picks the compiled loop.
                 if crosswind:
                     nflag = _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, i == 0, entry, ch,
                                         sh, cross, rc0, rl0, p_exh, k, tuck, fgr, inv_mi, eta, vmax, h, b_mid, b_end,
