@@ -128,11 +128,12 @@ def _aero(args):
 
 
 def _export(args):
-    from .export import export_plan
+    from .export import POWER_RANGE_FRACTION, export_plan
 
     check_paths({"plan": args.plan, "--course": args.course}, {"-o": args.output})
+    fraction = POWER_RANGE_FRACTION if args.power_range_fraction is None else args.power_range_fraction
     print(json.dumps(export_plan(args.plan, args.course, args.format, args.output, args.rider_name,
-                                 args.course_name, args.power_range_fraction)))
+                                 args.course_name, fraction)))
 
 
 def _riders_report(args):
@@ -436,8 +437,9 @@ def build_parser():
     ex.add_argument("--format", required=True, choices=["fit-workout", "fit-course"])
     ex.add_argument("--rider-name", help="default: from the plan's rider card")
     ex.add_argument("--course-name", help="default: the course file's name")
-    ex.add_argument("--power-range-fraction", type=float, default=0.03,
-                    help="workout target: the planned power ± this fraction of it")
+    ex.add_argument("--power-range-fraction", type=float,
+                    help="workout target: the planned power ± this fraction of it (default: "
+                    "ttpace.export.POWER_RANGE_FRACTION, 0.03)")
     ex.add_argument("-o", "--output", required=True, help="FIT file")
     ex.set_defaults(func=_export)
 
