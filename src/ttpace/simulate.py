@@ -99,6 +99,13 @@ SHARED_OPENING_MIN_BATCH = 512
 #: Without it 512 continuous plans raced twice each on 120 segments of 10 cells shared
 #: every segment, one call each, at 2.7x the whole batch's time (wbal fatigue).
 SHARED_OPENING_MIN_SAVED_CELLS = 50_000
+#: Floating-point contraction (a * b + c as one fused multiply-add, rounded once) in the
+#: steps' functions: fewer instructions in the fast loop, which is bound by their throughput
+#: (4-6 % on the Tokyo benchmark, same-process A/B). Only where a*b + c is written: no
+#: reassociation, so a batch and one strategy at a time still give the same numbers bit for
+#: bit (tests/test_simulate.py); finishing times moved by under 2e-12 s (3,000 Tokyo races,
+#: both physics profiles, three fatigue models).
+_CONTRACT = {"contract"}
 #: Shortest adaptive step [m]: where the speed crosses the stall speed, the position is
 #: known to a millimetre, which changes no time.
 _MIN_STEP_M = 1e-3
@@ -199,7 +206,7 @@ def _hold(e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vma
     return True, dt, e, alpha * pe * dt, (1.0 - alpha) * (xe - x), xe
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2,
               x0, x1, v_stall, tol):
     """Cross [x0, x1] of a cell with adaptive steps; returns (v, dt, e, work, coast_m, stalled).
@@ -276,7 +283,7 @@ def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, e
     return v, t, e, work, coast, False
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, first, step, crosswind, may_coast):
     """One step of m strategies over block-local arrays; returns how many are flagged.
 
@@ -318,7 +325,7 @@ def _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, first, 
     return nflag
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0, rl0, p_exh, k, tuck,
               fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol, idx, cn, cx, cv, ct, ce, cw, cc, cp,
               crc, crl, cwa, cwc2, cdead):
