@@ -327,11 +327,16 @@ def _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, first, 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0, rl0, p_exh, k, tuck,
-              fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol, idx, cn, cx, cv, ct, ce, cw, cc, cp,
-              crc, crl, cwa, cwc2, cdead):
+              fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol, flagged, idx, cn, cx, cv, ct, ce,
+              cw, cc, cp, crc, crl, cwa, cwc2, cdead):
     """Redo the flagged steps of [x0, x1] whose only trouble is the error estimate (or
     stiffness) in equal substeps, vectorised over those strategies; returns how many are
-    left for the adaptive path, each from ``pos``, where its first failing substep starts.
+    left for the adaptive path, each from ``pos``, where its first failing substep starts,
+    and how many were flagged, listed in ``flagged`` (the adaptive pass goes through them).
+
+    ``flag`` is padded to a multiple of 8 with False: it is read 8 flags a word, so that
+    a block with a few flagged strategies is not scanned one strategy at a time (that scan
+    and the adaptive pass's were a third of this function's time on the paper physics).
 
     The number of substeps of a strategy is its own (from its error estimate, which falls
     as h²), so a strategy's path does not depend on the others of its block. Every
@@ -339,12 +344,19 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
     h = x1 - x0
     b_mid = _bound(x0 + 0.5 * h, h_cell, cap, next2, b2)
     b_end = _bound(x1, h_cell, cap, next2, b2)
+    nf = 0
+    words = flag.view(np.uint64)
+    for w in range(words.size):
+        if words[w] != 0:
+            for j in range(8 * w, min(8 * w + 8, m)):
+                if flag[j]:
+                    flagged[nf] = j
+                    nf += 1
     nc = 0
     nmax = 0
-    for j in range(m):
+    for q in range(nf):
+        j = flagged[q]
         pos[j] = x0
-        if not flag[j]:
-            continue
         wa = ch * wn[j] + sh * we[j]
         wc = cross * (ch * we[j] - sh * wn[j])
         v0 = lv[j]
@@ -417,15 +429,15 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
         lc[j] = cc[i]
         pos[j] = cx[i]
         flag[j] = cdead[i]
-    for j in range(m):
-        left += flag[j]
-    return left
+    for q in range(nf):
+        left += flag[flagged[q]]
+    return left, nf
 
 
 @numba.njit(cache=True, error_model="numpy", **_jit.NO_REFCOUNT)
 def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0, rl0, p_exh, cell_seg, cells, tuck,
-                cross, inv_mi, eta, vmax, v_stall, tol, substeps, splits, seg_end_cell, record, scratch, flag, idx, cn,
-                cdead):
+                cross, inv_mi, eta, vmax, v_stall, tol, substeps, splits, seg_end_cell, record, scratch, flag, flagged,
+                idx, cn, cdead):
     """Race one block of strategies (block-local state arrays, updated in place) over the cells.
 
     Compiled without numba's reference counting (:data:`ttpace._jit.NO_REFCOUNT`; it
@@ -483,12 +495,15 @@ def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0
                 nflag = _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, i == 0, step, False, True)
             else:
                 nflag = _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, i == 0, step, False, False)
+            nf = 0
             if nflag > 0:
-                nflag = _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0,
-                                  rl0, p_exh, k, tuck, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
-                                  v_stall, tol, idx, cn, cx, cv, ct, ce, cw, cc, cp, crc, crl, cwa, cwc2, cdead)
+                nflag, nf = _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0,
+                                      rl0, p_exh, k, tuck, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
+                                      v_stall, tol, flagged, idx, cn, cx, cv, ct, ce, cw, cc, cp, crc, crl, cwa, cwc2,
+                                      cdead)
             if nflag > 0:
-                for j in range(m):
+                for q in range(nf):
+                    j = flagged[q]
                     if flag[j]:
                         wa = ch * wn[j] + sh * we[j]
                         wc = cross * (ch * we[j] - sh * wn[j])
@@ -545,14 +560,15 @@ def _advance(v, t, e, e_min, work, coast, stalled, power, rc, rl, rc0, rl0, wind
         ls = stalled[j0:j0 + m].copy()
         wn = wind_n[j0:j0 + m].copy()
         we = wind_e[j0:j0 + m].copy()
-        flag = np.zeros(m, dtype=np.bool_)
+        flag = np.zeros((m + 7) // 8 * 8, dtype=np.bool_)  # padded: read 8 a word (_substeps)
+        flagged = np.zeros(m, dtype=np.int64)
         idx = np.zeros(m, dtype=np.int64)
         cn = np.zeros(m, dtype=np.int64)
         cdead = np.zeros(m, dtype=np.bool_)
         scratch = np.zeros((13, m))
         _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0, rl0, p_exh, cell_seg, cells,
                     tuck, cross, inv_mi, eta, vmax, v_stall, tol, substeps, splits, seg_end_cell, record, scratch, flag,
-                    idx, cn, cdead)
+                    flagged, idx, cn, cdead)
         v[j0:j0 + m] = lv
         t[j0:j0 + m] = lt
         e[j0:j0 + m] = le
