@@ -610,27 +610,21 @@ class RaceState:
         return RaceState(*(a[idx] for a in self._arrays()))
 
 
-def _unique_inverse(values, most=None):
-    """np.unique(values, return_inverse=True) by hashing (pandas.factorize), not sorting all
-    of them: the distinct values sorted, and where each value is among them; (None, None)
-    where there are more than ``most``. On a batch of 10,000 strategies x 39 segments over
-    10 levels, a third of np.unique's time (some 30 ms, a tenth of the kernel's on two threads)."""
-    codes, uniq = pd.factorize(values)
-    if most is not None and uniq.size > most:
-        return None, None
-    order = np.argsort(uniq)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return uniq[order], rank[codes]
-
-
 def _group_ids(group, values):
     """Split groups by a value: (a member of each new group, the new group of each member),
-    the new groups numbered from 0. Integer keys, not rows: np.unique on rows sorts a
-    structured view, some ten times slower."""
-    codes = _unique_inverse(values)[1]
-    _, rep, new = np.unique(group * (int(codes.max()) + 1) + codes, return_index=True, return_inverse=True)
-    return rep, new.ravel()
+    the new groups numbered from 0 in the order they first appear.
+
+    By hashing (pandas.factorize), not sorting: strategies are split by their powers segment
+    after segment, and np.unique's sorts of the keys were a sixth of the Python time of a
+    batch (10,000 Tokyo races, one thread). As factorize numbers a key the first time it
+    sees it, a strategy is the first of its new group exactly where the running highest
+    number goes up."""
+    codes, distinct = pd.factorize(values)
+    new, _ = pd.factorize(group * distinct.size + codes)
+    highest = np.maximum.accumulate(new)
+    first = np.ones(new.size, dtype=bool)
+    first[1:] = highest[1:] > highest[:-1]
+    return np.flatnonzero(first), new
 
 
 class RaceModel:
@@ -740,19 +734,24 @@ class RaceModel:
         more than :data:`_RATE_CACHE_MAX` distinct powers (random continuous plans) is
         worked out directly and not kept."""
         p = np.asarray(power_w, dtype=float)
-        uniq, inv = _unique_inverse(p.ravel(), _RATE_CACHE_MAX)
-        if uniq is None:
+        # Distinct powers by hashing: np.unique's sort of 390,000 powers was a tenth of a
+        # 10,000-race batch on two threads. Each power's rates are its own (the root find is
+        # elementwise), so the order the distinct powers come in changes no number.
+        codes, distinct = pd.factorize(p.ravel())
+        if distinct.size > _RATE_CACHE_MAX:
             return fatigue.rates(p, self.rider, self.params.fatigue)
         cache = self._rate_cache
-        missing = [x for x in uniq.tolist() if x not in cache]
+        keys = distinct.tolist()
+        missing = [x for x in keys if x not in cache]
         if len(cache) + len(missing) > _RATE_CACHE_MAX:
             cache.clear()
-            missing = uniq.tolist()
+            missing = keys
         if missing:
             rc, rl = fatigue.rates(np.array(missing), self.rider, self.params.fatigue)
             cache.update(zip(missing, zip(rc.tolist(), rl.tolist())))
-        table = np.array([cache[x] for x in uniq.tolist()], dtype=float).reshape(-1, 2)
-        return table[inv, 0].reshape(p.shape), table[inv, 1].reshape(p.shape)
+        rc_table = np.array([cache[x][0] for x in keys], dtype=float)
+        rl_table = np.array([cache[x][1] for x in keys], dtype=float)
+        return rc_table.take(codes).reshape(p.shape), rl_table.take(codes).reshape(p.shape)
 
     # ---------------------------------------------------------------- racing
 
