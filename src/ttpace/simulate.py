@@ -335,8 +335,8 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
     and how many were flagged, listed in ``flagged`` (the adaptive pass goes through them).
 
     ``flag`` is padded to a multiple of 8 with False: it is read 8 flags a word, so that
-    a block with a few flagged strategies is not scanned one strategy at a time (that scan
-    and the adaptive pass's were a third of this function's time on the paper physics).
+    a block with a few flagged strategies is not scanned one strategy at a time, here and
+    in the adaptive pass (+4 % on the Tokyo benchmark, both physics profiles).
 
     The number of substeps of a strategy is its own (from its error estimate, which falls
     as h²), so a strategy's path does not depend on the others of its block. Every
