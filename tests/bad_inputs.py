@@ -159,6 +159,29 @@ def _study(d, g, kind, *extra, figure=True):
     return out + list(extra)
 
 
+def _odd_course(d: Path) -> tuple[Path, float]:
+    """A course whose length is no whole number of grid cells (its last cell 5 m of 10):
+    the shortest cell is then no measure of the grid step."""
+    from ttpace.cli import main
+    from ttpace.course import read_course
+
+    out = d / "odd" / "odd.parquet"
+    assert main(["course", str(straight_gpx(d / "odd.gpx", length_m=2995.0)), "-o", str(out)]) == 0
+    return out, float(read_course(out)[0]["distance_m"].iloc[-1])
+
+
+def _odd_course_plan(d, g, rows):
+    course, end = _odd_course(d)
+    plan = _plan_csv(d, "start_m,end_m,power_w\n" + "".join(f"{a},{b},400\n" for a, b in rows(end)))
+    return ["simulate", "--course", str(course), "--rider", str(g.rider), "--rider-card", str(g.card),
+            "--plan", str(plan)], "plan.csv"
+
+
+def _unwritable(d: Path) -> Path:
+    """A folder nothing can be created in, even by root (for whom os.access says yes everywhere)."""
+    return Path("/proc/ttpace-no-such-folder")
+
+
 def _course_cmd(d, track, *extra):
     return ["course", str(track), "-o", str(d / "out" / "c.parquet"), "--figures", str(d / "out"), *extra]
 
@@ -182,6 +205,16 @@ CASES = {
         ["simulate", *_model(g), "--power", "400", "--trace", str(_file_parent(d) / "t.csv")], "--trace"),
     "optimize-output-parent-is-file": lambda d, g: (
         ["optimize", *_model(g), "-o", str(_file_parent(d) / "p.csv")], "-o"),
+    "course-output-where-nothing-can-be-created": lambda d, g: (
+        ["course", str(g.gpx), "-o", str(_unwritable(d) / "c.parquet")], "-o"),
+    "course-figures-where-nothing-can-be-created": lambda d, g: (
+        ["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"), "--figures", str(_unwritable(d))], "--figures"),
+    "fit-output-where-nothing-can-be-created": lambda d, g: (
+        ["fit", str(GANNA_MMP), "--card", str(g.card), "-o", str(_unwritable(d) / "r.json")], "-o"),
+    "simulate-trace-where-nothing-can-be-created": lambda d, g: (
+        ["simulate", *_model(g), "--power", "400", "--trace", str(_unwritable(d) / "t.csv")], "--trace"),
+    "optimize-output-where-nothing-can-be-created": lambda d, g: (
+        ["optimize", *_model(g), "-o", str(_unwritable(d) / "p.csv")], "-o"),
     "optimize-output-json-is-its-summary": lambda d, g: (
         ["optimize", *_model(g), "-o", str(d / "out" / "plan.json")], "-o"),
     "optimize-output-is-an-input": lambda d, g: (["optimize", *_model(g), "-o", str(g.segments)], "-o"),
@@ -310,6 +343,10 @@ CASES = {
     "plan-distance-short-of-line": lambda d, g: _simulate_plan(d, g, "start_m,end_m,power_w\n0,1000,400\n"),
     "plan-distance-row-below-grid": lambda d, g: _simulate_plan(
         d, g, "start_m,end_m,power_w\n0,5,400\n5,3000,400\n"),
+    "plan-distance-first-row-below-grid-odd-course": lambda d, g: _odd_course_plan(
+        d, g, lambda end: [(0, 5), (5, end)]),
+    "plan-distance-inner-row-below-grid-odd-course": lambda d, g: _odd_course_plan(
+        d, g, lambda end: [(0, 1000), (1000, 1003), (1003, end)]),
     "plan-missing-file": lambda d, g: (["simulate", *_model(g), "--plan", str(d / "none.csv")], "none.csv"),
     # ---- plans handed to the head-unit export (a plan with split times, by ttpace or by hand)
     "export-plan-power-inf": lambda d, g: _export_plan(d, g, lambda r: r.assign(
@@ -395,7 +432,15 @@ CASES = {
         "duration_s,power_w\n" + "".join(f"{t},{p:.0f}\n" for t, p in
                                          [(1, 3e9), (60, 2e9), (300, 1.5e9), (1200, 1.2e9), (3600, 1e9)])) and
         ["fit", str(d / "big.mmp.csv"), "-o", str(d / "out" / "r.json")], "big.mmp.csv"),
+    "fit-curve-two-points-1e9-w": lambda d, g: ((d / "big.mmp.csv").write_text(
+        "duration_s,power_w\n240,1000000000\n1200,900000000\n") and
+        ["fit", str(d / "big.mmp.csv"), "--card", str(g.card), "-o", str(d / "out" / "r.json")], "big.mmp.csv"),
+    "fit-curve-header-only": lambda d, g: ((d / "empty.mmp.csv").write_text("duration_s,power_w,source\n") and
+                                           ["fit", str(d / "empty.mmp.csv"), "-o", str(d / "out" / "r.json")],
+                                           "empty.mmp.csv"),
     # ---- studies
+    "study-stretch-reversed-beside-missed": lambda d, g: (
+        _study(d, g, "missed-targets", "--missed", "20", "--stretch", "8000,1000"), "--stretch"),
     "study-stretch-reversed": lambda d, g: (_study(d, g, "missed-targets", "--stretch", "8000,1000"), "--stretch"),
     "study-stretch-outside-course": lambda d, g: (_study(d, g, "missed-targets", "--stretch", "1000,99000"),
                                                   "stretch"),

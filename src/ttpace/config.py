@@ -401,10 +401,14 @@ def resolve(settings_value, given: dict[str, tuple[str, object]]) -> Config:
         return Config.model_validate(data)
     except ValidationError as exc:
         loc, msg = _first_error(exc)
-        for path, (option, value) in given.items():
-            # A check across a section's keys (k <= n) reports the section: blame an option given in it.
-            if loc == path or loc.startswith(path + ".") or (loc and path.startswith(loc + ".")):
-                raise InputError(option, str(_show(value)), msg.split(", got ")[0]) from None
+        # A check across a section's keys (k <= n) reports the section: blame an option given
+        # in it, the one whose key the message names if there is one.
+        hits = [(path.rsplit(".", 1)[-1] not in msg, i, option, value) for i, (path, (option, value))
+                in enumerate(given.items())
+                if loc == path or loc.startswith(path + ".") or (loc and path.startswith(loc + "."))]
+        if hits:
+            _, _, option, value = min(hits)
+            raise InputError(option, str(_show(value)), msg.split(", got ")[0]) from None
         raise InputError(source, loc, msg) from None
 
 

@@ -440,12 +440,23 @@ def check_segments(df: pd.DataFrame, path, course: pd.DataFrame | None = None) -
         total = float(course["distance_m"].iloc[-1])
         if abs(s[0]) > 1.0 or abs(e[-1] - total) > 1.0:
             raise InputError(path, "", f"rows span {s[0]:g}..{e[-1]:g} m but the course is 0..{total:g} m")
-        step = float(np.diff(course["distance_m"].to_numpy(float)).min())
+        d = course["distance_m"].to_numpy(float)
+        # The grid step is the cells' usual length, not the shortest: the last cell is what
+        # the course's length leaves over and may be any length down to a rounding error.
+        step = float(np.median(np.diff(d)))
         short = np.flatnonzero(e - s < step * (1 - 1e-9))
         if short.size:
             i = int(short[0])
             raise InputError(path, f"row {i + 2}", f"{e[i] - s[i]:g} m long, shorter than the course's grid step "
-                             f"({step:g} m); the simulator cannot race it")
+                             f"({step:g} m), from {s[i]:g} to {e[i]:g} m: the simulator races whole grid cells, so "
+                             "it could not race this row on its own ends; merge it with a neighbour")
+        # As the simulator does: each cell belongs to the row that holds its midpoint.
+        owner = np.minimum(np.searchsorted(e, 0.5 * (d[1:] + d[:-1])), len(df) - 1)
+        empty = np.flatnonzero(np.bincount(owner, minlength=len(df)) == 0)
+        if empty.size:
+            i = int(empty[0])
+            raise InputError(path, f"row {i + 2}", f"{s[i]:g}..{e[i]:g} m holds the midpoint of no grid cell; "
+                             "the simulator cannot race it (move its ends to the grid)")
     df["length_m"] = e - s
     if course is not None:
         # Recomputed from the course: a hand edit that moves a boundary leaves these stale.

@@ -36,7 +36,7 @@ def atomic_output(path):
     pending = _transaction.get()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-    except (FileExistsError, NotADirectoryError, PermissionError) as exc:
+    except OSError as exc:  # a file in the way, no permission, a read-only disk, /proc, ...
         raise InputError(path, "", f"cannot write here ({exc.strerror})") from None
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)

@@ -16,6 +16,7 @@ import hashlib
 import json
 import math
 import os
+import tempfile
 from pathlib import Path
 
 from .errors import InputError, _transaction
@@ -77,6 +78,13 @@ def _writable(path: Path, option: str):
         raise InputError(option, str(path), f"cannot write here: {parent} is a file, not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(option, str(path), f"cannot write here: folder {parent} is not writable")
+    # os.access says yes to root everywhere and knows nothing of read-only disks or of
+    # folders like /proc: only creating something there tells (removed at once).
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".ttpace-probe-", dir=parent))
+    except OSError as exc:
+        raise InputError(option, str(path), f"cannot write here: nothing can be created in folder {parent} "
+                         f"({exc.strerror})") from None
     if path.is_dir():
         raise InputError(option, str(path), "is a folder; give a file name")
 

@@ -15,7 +15,7 @@ import pandas as pd
 from . import power_models as pm
 from .config import read_yaml
 from .errors import InputError
-from .mmp import envelope_w, raised_points
+from .mmp import MAX_PLAUSIBLE_POWER_W, envelope_w, raised_points
 from .provenance import sha256_of
 from .tables import read_text_csv
 
@@ -109,6 +109,9 @@ def read_mmp(path) -> pd.DataFrame:
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
             raise InputError(path, "header", f"missing column {col} (a power curve has duration_s, power_w, source)")
+    if len(df) == 0:
+        raise InputError(path, "", "no rows under the header (a power curve has a duration_s, power_w row per "
+                         "duration)")
     out = pd.DataFrame({"row": np.arange(2, len(df) + 2)})
     for col in ("duration_s", "power_w"):
         num = pd.to_numeric(df[col].str.strip(), errors="coerce").to_numpy(float)
@@ -118,6 +121,12 @@ def read_mmp(path) -> pd.DataFrame:
             raise InputError(path, f"row {i + 2}, column {col}",
                              f"must be a positive number, got {df[col].iloc[i]!r}")
         out[col] = num
+    above = np.flatnonzero(out["power_w"].to_numpy() > MAX_PLAUSIBLE_POWER_W)
+    if above.size:
+        i = int(above[0])
+        raise InputError(path, f"row {i + 2}, column power_w",
+                         f"{out['power_w'].iloc[i]:g} W is above any rider's best ({MAX_PLAUSIBLE_POWER_W:g} W, "
+                         "over the highest sprint peaks measured; check the units)")
     out["source"] = df["source"] if "source" in df.columns else ""
     out = out.sort_values("duration_s", kind="stable").reset_index(drop=True)
     dup = out[out.duplicated("duration_s", keep=False)]
