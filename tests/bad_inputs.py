@@ -298,6 +298,9 @@ CASES = {
                                               "--levels"),
     "optimize-overrides-unknown": lambda d, g: (
         _optimize(d, g, "--settings", '{"model": {"overrides": {"mas_kg": 70}}}'), "mas_kg"),
+    "optimize-overrides-unknown-in-a-settings-file": lambda d, g: (
+        (d / "race.yaml").write_text("model:\n  overrides:\n    mas_kg: 70\n") and
+        _optimize(d, g, "--settings", str(d / "race.yaml")), "race.yaml: model.overrides: mas_kg"),
     "optimize-overrides-negative-mass": lambda d, g: (
         _optimize(d, g, "--settings", '{"model": {"overrides": {"mass_kg": -70}}}'), "mass_kg"),
     # ---- model parameters

@@ -57,7 +57,10 @@ def _load_model(args, params):
 def _params(args, cfg):
     from .plans import model_params
 
-    return model_params(cfg, getattr(args, "weather", None), args.param or [])
+    settings = getattr(args, "settings", None)
+    # The file a bad model parameter is in; rules pass their section as JSON text.
+    source = "--settings" if settings and str(settings).lstrip().startswith("{") else (settings or "config")
+    return model_params(cfg, getattr(args, "weather", None), args.param or [], source=str(source))
 
 
 def _write_text(path, text):

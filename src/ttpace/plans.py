@@ -36,16 +36,19 @@ PLAN_COLUMNS = ["segment_id", "start_m", "end_m", "power_w", "split_time_s", "en
 # ------------------------------------------------------------- model settings
 
 
-def model_params(cfg: Config, weather: str | None = None, pairs=(), where="--param") -> ph.ModelParams:
-    """ModelParams of a run: the model section, its overrides, one weather scenario, then ``--param`` pairs."""
+def model_params(cfg: Config, weather: str | None = None, pairs=(), where="--param",
+                 source="config") -> ph.ModelParams:
+    """ModelParams of a run: the model section, its overrides, one weather scenario, then ``--param`` pairs.
+
+    ``source`` names where ``cfg`` came from in a message (the ``--settings`` file)."""
     m = cfg.model
-    base = ph.parse_params({"physics": m.physics, "fatigue": m.fatigue}, where="config: model")
-    base = ph.parse_params(dict(m.overrides), base, where="config: model.overrides")
+    base = ph.parse_params({"physics": m.physics, "fatigue": m.fatigue}, where=f"{source}: model")
+    base = ph.parse_params(dict(m.overrides), base, where=f"{source}: model.overrides")
     if weather is not None:
         if weather not in cfg.weather:
             raise InputError("--weather", weather, f"not a weather scenario (known: {', '.join(cfg.weather)})")
         w = cfg.weather[weather]
-        base = ph.parse_params(w.model_dump(exclude_none=True), base, where=f"config: weather.{weather}")
+        base = ph.parse_params(w.model_dump(exclude_none=True), base, where=f"{source}: weather.{weather}")
     return ph.parse_params(list(pairs), base, where=where)
 
 
