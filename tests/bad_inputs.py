@@ -442,6 +442,9 @@ CASES = {
                                            ["fit", str(d / "empty.mmp.csv"), "-o", str(d / "out" / "r.json")],
                                            "empty.mmp.csv"),
     # ---- studies
+    "study-stretch-reversed-in-settings-beside-missed": lambda d, g: (
+        (d / "cfg.yaml").write_text("studies:\n  missed_targets:\n    stretch_m: [8000, 1000]\n") and
+        _study(d, g, "missed-targets", "--missed", "20", "--settings", str(d / "cfg.yaml")), "cfg.yaml"),
     "study-stretch-reversed-beside-missed": lambda d, g: (
         _study(d, g, "missed-targets", "--missed", "20", "--stretch", "8000,1000"), "--stretch"),
     "study-stretch-reversed": lambda d, g: (_study(d, g, "missed-targets", "--stretch", "8000,1000"), "--stretch"),

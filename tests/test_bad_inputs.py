@@ -11,8 +11,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
-from bad_inputs import CASES, make_good
+from bad_inputs import CASES, _odd_course_plan, make_good
 
 from ttpace.cli import main
 
@@ -65,3 +67,16 @@ def test_refused_by_the_installed_command(name, good, tmp_path):
     proc = subprocess.run([str(ttpace), *argv], capture_output=True, text=True,
                           env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     _check(proc.returncode, proc.stderr, named, before, files_under(tmp_path) | files_under(good.dir))
+
+
+@pytest.mark.parametrize("rows", [lambda end: [(0, 1000), (1000, end - 5), (end - 5, end)],
+                                  lambda end: [(a, min(a + 20.0, end)) for a in np.arange(0.0, end, 20.0)]])
+def test_plan_rows_of_whole_cells_are_raced(rows, good, tmp_path, capsys):
+    """The other side of the rows-below-the-grid cases: a row that is the course's short last
+    cell (5 m of 10, made by a 2,995 m course) is whole cells and is raced, as are 20 m rows
+    (an outside tool's plan) ending on it; each row's power in its own cells."""
+    argv, _ = _odd_course_plan(tmp_path, good, rows)
+    trace = tmp_path / "trace.csv"
+    assert run_inprocess(argv + ["--trace", str(trace)]) == 0, capsys.readouterr().err
+    tr = pd.read_csv(trace)
+    assert len(tr) == 300 and tr["segment_id"].iloc[-1] == len(rows(float(tr["distance_m"].iloc[-1])))

@@ -401,15 +401,29 @@ def resolve(settings_value, given: dict[str, tuple[str, object]]) -> Config:
         return Config.model_validate(data)
     except ValidationError as exc:
         loc, msg = _first_error(exc)
+        for path, (option, value) in given.items():
+            if loc == path or loc.startswith(path + "."):
+                raise InputError(option, str(_show(value)), msg.split(", got ")[0]) from None
         # A check across a section's keys (k <= n) reports the section: blame an option given
-        # in it, the one whose key the message names if there is one.
-        hits = [(path.rsplit(".", 1)[-1] not in msg, i, option, value) for i, (path, (option, value))
-                in enumerate(given.items())
-                if loc == path or loc.startswith(path + ".") or (loc and path.startswith(loc + "."))]
-        if hits:
-            _, _, option, value = min(hits)
+        # in it whose key the message names, else the option alone in it, else the file.
+        inside = [(path, option, value) for path, (option, value) in given.items()
+                  if loc and path.startswith(loc + ".")]
+        named = [x for x in inside if x[0].rsplit(".", 1)[-1] in msg]
+        keys = [k for k in _section_keys(loc) if k in msg]
+        for _, option, value in named or (inside if not keys else []):
             raise InputError(option, str(_show(value)), msg.split(", got ")[0]) from None
         raise InputError(source, loc, msg) from None
+
+
+def _section_keys(loc: str) -> list[str]:
+    """The keys of the config section at dotted ``loc`` (none where it is not a section)."""
+    model = Config
+    for part in loc.split("."):
+        field = model.model_fields.get(part)
+        model = getattr(field, "annotation", None) if field else None
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return []
+    return list(model.model_fields)
 
 
 def _show(value):

@@ -444,7 +444,10 @@ def check_segments(df: pd.DataFrame, path, course: pd.DataFrame | None = None) -
         # The grid step is the cells' usual length, not the shortest: the last cell is what
         # the course's length leaves over and may be any length down to a rounding error.
         step = float(np.median(np.diff(d)))
-        short = np.flatnonzero(e - s < step * (1 - 1e-9))
+        # A row may be shorter only where it is whole cells, as the course's short last one.
+        first = np.minimum(np.searchsorted(d, s - 1e-6), d.size - 1)
+        whole_cell = (first + 1 < d.size) & (d[np.minimum(first + 1, d.size - 1)] <= e + 1e-6)
+        short = np.flatnonzero((e - s < step * (1 - 1e-9)) & ~whole_cell)
         if short.size:
             i = int(short[0])
             raise InputError(path, f"row {i + 2}", f"{e[i] - s[i]:g} m long, shorter than the course's grid step "
