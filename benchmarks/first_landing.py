@@ -67,6 +67,8 @@ def main() -> None:
     ap.add_argument("--shared", default=str(REPO.parent / "shared" / "data"))
     ap.add_argument("--pairs", type=int, default=6, help="alternating measurements of each kernel per thread count")
     args = ap.parse_args()
+    if args.pairs < 1:
+        ap.error(f"--pairs: {args.pairs}: at least one measurement of each kernel")
     gpx = Path(args.shared) / "courses" / "tokyo2020-men-itt.gpx"
     if not gpx.is_file():
         sys.exit(f"{gpx}: not found (the Tokyo course of ../shared/data); give --shared")

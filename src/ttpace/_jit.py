@@ -14,7 +14,7 @@ The same latency is why the vectorised loops are interleaved (:data:`VECTOR_INTE
 LLVM's cost model runs the fast loop's long body one vector at a time, and the
 processor's reorder buffer then holds about two iterations, each waiting on its own chain
 of divisions. Four independent vectors an iteration keep the divider and the FMA units
-busy: the same numbers bit for bit, 1.24x on the paper physics (one thread) and 1.08-1.15x
+busy: the same numbers bit for bit, 1.24x on the paper physics (one thread) and 1.08-1.17x
 on the realistic benchmark (two threads), same-process A/B (BENCHMARKS.md). LLVM takes
 this only as a process-wide option (llvmlite's ``set_option``), so it applies to every
 function numba compiles in the process after this import: it changes how fast a loop

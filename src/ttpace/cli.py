@@ -58,9 +58,8 @@ def _params(args, cfg):
     from .plans import model_params
 
     settings = getattr(args, "settings", None)
-    # The file a bad model parameter is in; rules pass their section as JSON text.
-    source = "--settings" if settings and str(settings).lstrip().startswith("{") else (settings or "config")
-    return model_params(cfg, getattr(args, "weather", None), args.param or [], source=str(source))
+    source = cfgmod.settings_source(settings) if settings else "config"  # where a bad parameter is
+    return model_params(cfg, getattr(args, "weather", None), args.param or [], source=source)
 
 
 def _write_text(path, text):

@@ -319,10 +319,16 @@ def read_yaml(path, what="YAML file"):
         raise InputError(path, place, f"not valid YAML ({problem})") from None
 
 
+def settings_source(value) -> str:
+    """How a message names where ``--settings`` came from: the file, or ``--settings`` for
+    JSON text (what the pipeline's rules pass)."""
+    return "--settings" if str(value).lstrip().startswith("{") else str(value)
+
+
 def read_settings(value) -> tuple[dict, str]:
     """``--settings``: JSON text (what the rules pass) or a YAML/JSON file such as config.yaml."""
     value = str(value)
-    if value.lstrip().startswith("{"):
+    if settings_source(value) == "--settings":
         try:
             data = json.loads(value)
         except json.JSONDecodeError as exc:
@@ -417,13 +423,11 @@ def resolve(settings_value, given: dict[str, tuple[str, object]]) -> Config:
 
 def _section_keys(loc: str) -> list[str]:
     """The keys of the config section at dotted ``loc`` (none where it is not a section)."""
-    model = Config
-    for part in loc.split("."):
-        field = model.model_fields.get(part)
-        model = getattr(field, "annotation", None) if field else None
-        if not (isinstance(model, type) and issubclass(model, BaseModel)):
-            return []
-    return list(model.model_fields)
+    try:
+        model = field_info(loc).annotation
+    except (KeyError, AttributeError):  # no such key, or inside a mapping (a weather scenario)
+        return []
+    return list(model.model_fields) if isinstance(model, type) and issubclass(model, BaseModel) else []
 
 
 def _show(value):

@@ -445,8 +445,8 @@ def check_segments(df: pd.DataFrame, path, course: pd.DataFrame | None = None) -
         # the course's length leaves over and may be any length down to a rounding error.
         step = float(np.median(np.diff(d)))
         # A row may be shorter only where it is whole cells, as the course's short last one.
-        first = np.minimum(np.searchsorted(d, s - 1e-6), d.size - 1)
-        whole_cell = (first + 1 < d.size) & (d[np.minimum(first + 1, d.size - 1)] <= e + 1e-6)
+        after_start = np.searchsorted(d, s - 1e-6) + 1  # the grid point after the row's first one
+        whole_cell = (after_start < d.size) & (d[np.minimum(after_start, d.size - 1)] <= e + 1e-6)
         short = np.flatnonzero((e - s < step * (1 - 1e-9)) & ~whole_cell)
         if short.size:
             i = int(short[0])

@@ -101,7 +101,7 @@ SHARED_OPENING_MIN_BATCH = 512
 SHARED_OPENING_MIN_SAVED_CELLS = 50_000
 #: Floating-point contraction (a * b + c as one fused multiply-add, rounded once) in the
 #: steps' functions: fewer instructions in the fast loop, which is bound by their throughput
-#: (4-6 % on the Tokyo benchmark, same-process A/B). Only where a*b + c is written: no
+#: (2-6 % on the Tokyo benchmark, same-process A/B). Only where a*b + c is written: no
 #: reassociation, so a batch and one strategy at a time still give the same numbers bit for
 #: bit (tests/test_simulate.py); finishing times moved by under 2e-12 s (3,000 Tokyo races,
 #: both physics profiles, three fatigue models).
