@@ -1,6 +1,7 @@
 """Validation: the Monte Carlo against a closed form, its inputs' checks, and the rule's inputs."""
 
 import os
+import shutil
 import subprocess
 import sys
 from dataclasses import replace
@@ -19,7 +20,7 @@ from ttpace import validation as V
 from ttpace.cli import main as cli
 from ttpace.config import OptimizerConfig
 from ttpace.errors import InputError
-from ttpace.rider import RiderCard, fit_rider, read_card, read_mmp
+from ttpace.rider import RiderCard, discover_riders, fit_rider, read_card, read_mmp
 
 RIDER = {"cp_w": 400.0, "w_prime_j": 20000.0, "pmax_w": 1200.0, "a_w": 20.0}
 MASS_KG, BIKE_KG, CRR, ETA, RHO = 70.0, 8.0, 0.003, 0.976, 1.2
@@ -352,6 +353,41 @@ def test_cli_refuses_a_tornado_folder_that_is_a_file_before_any_work(tmp_path, c
     assert not out.exists()
 
 
+def test_rider_assumptions_command_lists_every_card_as_written(tmp_path, capsys):
+    """``ttpace rider-assumptions``: one row per card value, fixed fit parameter and power point,
+    the values those of the files (read here independently, with yaml and pandas)."""
+    out = tmp_path / "t" / "assumptions"
+    assert cli(["rider-assumptions", "--riders-dir", str(REPO / "data/riders"), "--priors",
+                str(REPO / "data/input-priors.yaml"), "-o", str(out)]) == 0
+    table = pd.read_csv(out.with_suffix(".csv"))
+    names = sorted(p.stem for p in (REPO / "data/riders").glob("*.yaml"))
+    assert sorted(table["rider"].unique()) == names
+    assert capsys.readouterr().out.strip() == f"{len(names)} riders, {len(table)} assumptions"
+    for name in names:
+        card = yaml.safe_load((REPO / f"data/riders/{name}.yaml").read_text())
+        mmp = pd.read_csv(REPO / f"data/riders/{name}.mmp.csv", comment="#")
+        rows = table[table["rider"] == name].set_index("input")
+        assert float(rows.loc["mass_kg", "value"]) == pytest.approx(card["mass_kg"])
+        powers = rows[rows.index.str.startswith("power ")]
+        assert len(powers) == len(mmp)
+        assert sorted(powers["value"].astype(float)) == sorted(mmp["power_w"].astype(float))
+    assert out.with_suffix(".md").read_text().count("\n") >= len(table) + 2  # header, rule, rows
+
+
+@pytest.mark.parametrize("make, problem", [
+    (lambda d: d / "nowhere", "not a folder"),
+    (lambda d: d, "no rider card"),
+])
+def test_rider_assumptions_refuses_a_folder_without_cards(tmp_path, capsys, make, problem):
+    riders = make(tmp_path)
+    out = tmp_path / "t" / "assumptions"
+    assert cli(["rider-assumptions", "--riders-dir", str(riders), "--priors", str(REPO / "data/input-priors.yaml"),
+                "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ttpace: error: ") and problem in err and str(riders) in err
+    assert not out.parent.exists() or not any(out.parent.iterdir())
+
+
 # ------------------------------------------------------------------ the rule
 
 
@@ -373,18 +409,41 @@ def _smk(d, shared, *args):
 TARGET = "results/report/tables/validation.md"
 
 
-def test_editing_a_rider_card_or_the_race_days_reruns_validation(tmp_path):
-    """Run the validation job (reference data absent: it writes that, in seconds), then edit its inputs."""
+ASSUMPTIONS = "results/report/tables/rider-assumptions.md"
+
+
+def test_editing_the_race_days_reruns_validation_and_a_new_card_only_the_assumptions(tmp_path):
+    """Run the validation job (reference data absent: it writes that, in seconds) and the
+    rider-assumptions job, then edit their inputs one at a time. With no reference data no
+    rider is validated, so a card edited or added reruns the assumptions table, not the
+    validation (with the real data, the next test shows the validated riders' cards among
+    the validation's inputs)."""
     d = copy_tracked_files(tmp_path)
-    _smk(d, "/nonexistent", TARGET)
+    _smk(d, "/nonexistent", TARGET, ASSUMPTIONS)
     assert "reference data absent" in (d / TARGET).read_text()
-    assert "rule validation:" not in _smk(d, "/nonexistent", "-n", TARGET)
-    for edited in ("data/riders/ganna.yaml", "data/riders/dygert.mmp.csv", "data/race-days.yaml",
-                   "data/input-priors.yaml"):
-        with open(d / edited, "a") as f:
-            f.write("# edited\n")
-        assert "rule validation:" in _smk(d, "/nonexistent", "-n", TARGET), edited
-        _smk(d, "/nonexistent", "--touch", TARGET)  # up to date again, so the next edit is tested alone
+    assert "| ganna " in (d / ASSUMPTIONS).read_text()
+    assert "rule validation:" not in _smk(d, "/nonexistent", "-n", TARGET, ASSUMPTIONS)
+
+    def edit(files, reruns, spared):
+        for f in files:
+            with open(d / f, "a") as fh:
+                fh.write("# edited\n")
+        plan = _smk(d, "/nonexistent", "-n", TARGET, ASSUMPTIONS)
+        for rule in reruns:
+            assert f"rule {rule}:" in plan, (files, rule)
+        for rule in spared:
+            assert f"rule {rule}:" not in plan, (files, rule)
+        _smk(d, "/nonexistent", "--touch", TARGET, ASSUMPTIONS)  # up to date again: the next edit alone
+
+    edit(["data/race-days.yaml"], ["validation"], ["rider_assumptions"])
+    edit(["data/input-priors.yaml"], ["validation", "rider_assumptions"], [])
+    edit(["data/riders/ganna.yaml"], ["rider_assumptions"], ["validation"])
+    edit(["data/riders/dygert.mmp.csv"], ["rider_assumptions"], ["validation"])
+    for ext in (".yaml", ".mmp.csv"):
+        shutil.copy(d / f"data/riders/ganna{ext}", d / f"data/riders/newcomer{ext}")
+    edit([], ["rider_assumptions"], ["validation"])
+    _smk(d, "/nonexistent", ASSUMPTIONS, "--forcerun", "rider_assumptions")
+    assert "| newcomer " in (d / ASSUMPTIONS).read_text()
 
 
 def test_rule_declares_every_file_it_reads(tmp_path, shared_data):
@@ -404,6 +463,15 @@ def test_rule_declares_every_file_it_reads(tmp_path, shared_data):
               "results/courses/tokyo2020-women-itt.parquet", "results/courses/flanders2021-men-itt.parquet"):
         assert f in inputs, f
     assert "results/report/figures/validation-tornado-flanders2021-men-itt.png" in job
+    # A card of the folder that is not validated (not in this run) is the assumptions table's
+    # input only: a new rider does not rerun minutes of draws.
+    others = sorted(set(discover_riders(d / "data/riders")) - {"ganna", "dygert"})
+    assert others, "the test needs a card beside the two validated riders"
+    text = _smk(d, shared_data, "-n", ASSUMPTIONS, TARGET, "--configfile", "config.yaml", str(extra))
+    table_job = text[text.index("rule rider_assumptions:"):].split("\n\n")[0]
+    for name in others:
+        assert f"data/riders/{name}.yaml" not in inputs, name
+        assert f"data/riders/{name}.yaml" in table_job, name
 
 
 def test_inputs_to_reach_extrapolates_the_tornado_linearly():

@@ -289,11 +289,11 @@ def _race_plan(args):
 def _validate(args):
     from . import plots
     from .tables import write_csv_md, write_json, write_parquet
-    from .validation import run_configured
+    from .validation import assumptions_table, read_priors, run_configured
 
     check_paths({"--race-days": args.race_days, "--priors": args.priors},
                 {"--table": Path(args.table).with_suffix(".csv"),
-                 "--assumptions": Path(args.assumptions).with_suffix(".csv"),
+                 "--assumptions": Path(args.assumptions).with_suffix(".csv") if args.assumptions else None,
                  "--figure": Path(args.figure).with_suffix(".png"), "--draws": Path(args.draws),
                  # the races' figures go in last, after minutes of draws: their folder is checked first
                  "--tornado-dir": Path(args.tornado_dir) / "validation-tornado.png"})
@@ -302,7 +302,8 @@ def _validate(args):
     res = run_configured(cfg, _params(args, cfg), args.race_days, args.priors, args.results, args.courses, args.fits,
                          args.riders_dir, args.races)
     write_csv_md(res.table, Path(args.table))
-    write_csv_md(res.assumptions, Path(args.assumptions))
+    if args.assumptions:
+        write_csv_md(assumptions_table(args.riders_dir, read_priors(args.priors)), Path(args.assumptions))
     meta = {"settings": res.summary.get("settings"), "note": res.note}
     write_parquet(res.draws, Path(args.draws), meta)
     write_json(res.summary, Path(args.draws).with_suffix(".json"))
@@ -311,6 +312,20 @@ def _validate(args):
         fig = plots.tornado(res.tornados[race], race) if race in res.tornados else plots.note(res.note, race)
         plots.save(fig, Path(args.tornado_dir) / f"validation-tornado-{race}")
     print(res.note or res.table.to_string(index=False))
+
+
+def _rider_assumptions(args):
+    from .tables import write_csv_md
+    from .validation import assumptions_table, read_priors
+
+    check_paths({"--priors": args.priors}, {"-o": Path(args.output).with_suffix(".csv")})
+    if not Path(args.riders_dir).is_dir():
+        raise InputError("--riders-dir", args.riders_dir, "not a folder")
+    table = assumptions_table(args.riders_dir, read_priors(args.priors))
+    if table.empty:
+        raise InputError(args.riders_dir, "", "no rider card (NAME.yaml with NAME.mmp.csv beside it)")
+    write_csv_md(table, Path(args.output))
+    print(f"{table['rider'].nunique()} riders, {len(table)} assumptions")
 
 
 def _studies_tables(args):
@@ -573,11 +588,19 @@ def build_parser():
     _option(va, "--samples", "validation.samples", int)
     _option(va, "--mc-seed", "validation.seed", int)
     va.add_argument("--table", required=True, help="validation table path without extension")
-    va.add_argument("--assumptions", required=True, help="rider-assumptions table path without extension")
+    va.add_argument("--assumptions", help="also write the rider-assumptions table here (path without extension; "
+                    "the pipeline's rider-assumptions job writes it apart)")
     va.add_argument("--figure", required=True, help="intervals figure path without extension")
     va.add_argument("--tornado-dir", required=True, help="folder of the per-race tornado figures")
     va.add_argument("--draws", required=True, help="Parquet of every draw (a JSON summary is written beside it)")
     va.set_defaults(func=_validate)
+
+    ra = sub.add_parser("rider-assumptions", help="every assumption of every rider card: its value, spread and "
+                        "source")
+    ra.add_argument("--riders-dir", required=True, help="folder of rider cards (NAME.yaml beside NAME.mmp.csv)")
+    ra.add_argument("--priors", required=True, help="distributions of the uncertain inputs (data/input-priors.yaml)")
+    ra.add_argument("-o", "--output", required=True, help="table path without extension: .csv and .md are written")
+    ra.set_defaults(func=_rider_assumptions)
 
     stt = sub.add_parser("studies-tables", help="summary tables of all studies")
     stt.add_argument("summaries", nargs="+")

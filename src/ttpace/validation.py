@@ -538,13 +538,16 @@ class ValidationResult:
     table: pd.DataFrame
     draws: pd.DataFrame
     tornados: dict  # race -> DataFrame (column model)
-    assumptions: pd.DataFrame
     summary: dict
     note: str = ""
 
 
 def assumptions_table(riders_dir, priors: dict) -> pd.DataFrame:
-    """Every assumption of every rider card (masses, CdA, C_rr, fixed fit parameters), its spread and source."""
+    """Every assumption of every rider card (masses, CdA, C_rr, fixed fit parameters), its spread and source.
+
+    Every card of ``riders_dir``, validated or not (``ttpace rider-assumptions``; the pipeline's
+    job of that name, apart from the validation's, so that a new rider card does not rerun
+    minutes of validation draws)."""
     from .rider import discover_riders, read_card, read_mmp
 
     rows = []
@@ -592,7 +595,6 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
     from .rider import read_card, read_fitted, read_mmp
 
     priors = read_priors(priors_path)
-    assumptions = assumptions_table(riders_dir, priors)
     if samples < 1:
         raise InputError("--samples", str(samples), "must be at least 1")
     if results_csv is None or not Path(results_csv).exists():
@@ -601,7 +603,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
         where = f" at {results_csv}" if results_csv else ""
         why = f"reference data absent{where}: validation not run (set TTPACE_SHARED_DATA)"
         read_race_days(race_days_path)  # still checked
-        return ValidationResult(pd.DataFrame({"note": [why]}), pd.DataFrame(), {}, assumptions, {}, why)
+        return ValidationResult(pd.DataFrame({"note": [why]}), pd.DataFrame(), {}, {}, why)
     results = pd.read_csv(results_csv)
     days = read_race_days(race_days_path, results)
     names = list(days) if races is None else list(races)
@@ -661,7 +663,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
     note = "" if rows else "no race of the race-day file has its course and rider in this run"
     if not rows:
         table = pd.DataFrame({"note": [note]})
-    return ValidationResult(table, draws, tornados, assumptions, summary, note)
+    return ValidationResult(table, draws, tornados, summary, note)
 
 
 def run_configured(cfg, params: ph.ModelParams, race_days_path, priors_path, results_csv, courses_dir, fits_dir,

@@ -116,6 +116,33 @@ VALIDATION_COURSES = sorted({d.course for d in VALIDATION_DAYS.values()})
 RACE_RESULTS = os.path.join(SHARED_DATA, "results", "race-results.csv")
 # Every card and curve in the riders folder: the rider-assumptions table lists them all.
 ALL_RIDER_CARDS = list(discover_riders(config["riders_dir"]).values())
+# The cards of the riders validated: the validation job reads only these, so a new card
+# (or an edit of a rider with no race day) reruns the assumptions table, not the draws.
+VALIDATION_CARDS = [RIDER_CARDS[r] for r in VALIDATION_RIDERS]
+
+
+rule rider_assumptions:
+    input:
+        priors=VALIDATION["priors"],
+        cards=ALL_RIDER_CARDS,
+        curves=[c.replace(".yaml", ".mmp.csv") for c in ALL_RIDER_CARDS],
+    output:
+        report(
+            multiext("results/report/tables/rider-assumptions", ".csv", ".md"),
+            caption="../report/validation.rst",
+            category="Validation",
+        ),
+    log:
+        "results/logs/rider_assumptions.log",
+    benchmark:
+        "results/benchmarks/rider_assumptions.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    params:
+        riders_dir=lambda w, input: os.path.dirname(input.cards[0]),
+    shell:
+        "ttpace rider-assumptions --riders-dir {params.riders_dir} --priors {input.priors}"
+        " -o results/report/tables/rider-assumptions > {log} 2>&1"
 
 
 rule validation:
@@ -124,8 +151,8 @@ rule validation:
         priors=VALIDATION["priors"],
         # Absent reference data: the job writes that it is absent (an error under CI=true).
         results=[RACE_RESULTS] if os.path.exists(RACE_RESULTS) else [],
-        cards=ALL_RIDER_CARDS,
-        curves=[c.replace(".yaml", ".mmp.csv") for c in ALL_RIDER_CARDS],
+        cards=VALIDATION_CARDS,
+        curves=[c.replace(".yaml", ".mmp.csv") for c in VALIDATION_CARDS],
         fits=expand("results/riders/{rider}.json", rider=VALIDATION_RIDERS),
         courses=expand("results/courses/{course}.parquet", course=VALIDATION_COURSES),
         segments=expand(
@@ -134,11 +161,6 @@ rule validation:
     output:
         table=report(
             multiext("results/report/tables/validation", ".csv", ".md"),
-            caption="../report/validation.rst",
-            category="Validation",
-        ),
-        assumptions=report(
-            multiext("results/report/tables/rider-assumptions", ".csv", ".md"),
             caption="../report/validation.rst",
             category="Validation",
         ),
@@ -165,7 +187,10 @@ rule validation:
         "../envs/ttpace.yaml"
     threads: 2
     params:
-        riders_dir=lambda w, input: os.path.dirname(input.cards[0]),
+        # No rider validated (no reference data): the folder is named, never read.
+        riders_dir=lambda w, input: (
+            os.path.dirname(input.cards[0]) if input.cards else config["riders_dir"]
+        ),
         races=" ".join(VALIDATION_RACES),
         settings=settings("model", "optimizer", "validation"),
     shell:
@@ -174,7 +199,6 @@ rule validation:
         " --fits results/riders --riders-dir {params.riders_dir} --races {params.races}"
         " --settings {params.settings:q}"
         " --table results/report/tables/validation"
-        " --assumptions results/report/tables/rider-assumptions"
         " --figure results/report/figures/validation --tornado-dir results/report/figures"
         " --draws results/validation/draws.parquet > {log} 2>&1"
 
