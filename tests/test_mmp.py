@@ -221,3 +221,21 @@ def test_implausible_power_dropped(tmp_path):
     df = M.mmp_from_rides([fit_ride(tmp_path / "spike.fit", power)]).set_index("duration_s")
     assert df.loc[1, "power_w"] == 500 and df.loc[1200, "power_w"] == pytest.approx(300 + 5 * 200 / 1200, abs=0.05)
     assert "dropped 3 reading(s) above the plausible maximum of 3000 W (highest 60,000 W)" in df.attrs["notes"][0]
+
+
+def test_a_ride_given_twice_is_counted_once_with_a_warning(tmp_path, caplog):
+    """The same file twice, or a copy of it under another name: one ride, warned, and the curve
+    that of the distinct rides (a second, different ride still counts)."""
+    one = fit_ride(tmp_path / "a.fit", [300] * 700)
+    copy = tmp_path / "copy-of-a.fit"
+    copy.write_bytes(one.read_bytes())
+    other = fit_ride(tmp_path / "b.fit", [300] * 650 + [420] * 5 + [300] * 45)
+    distinct = M.mmp_from_rides([one, other])
+    for repeat, what in ((one, "given twice"), (copy, f"the same bytes as {one}")):
+        caplog.clear()
+        df = M.mmp_from_rides([one, repeat, other])
+        assert [n for n in df.attrs["notes"] if "counted once" in n] == \
+            [f"{repeat.name}: {what}: counted once (one ride, not two)"]
+        assert f"{repeat}: {what}: counted once" in caplog.text
+        pd.testing.assert_frame_equal(df, distinct)
+        assert df.set_index("duration_s").loc[1, "power_w"] == 420  # the other ride counted

@@ -20,6 +20,7 @@ when 45 does not divide 60. A fit uses the non-increasing envelope
 
 from __future__ import annotations
 
+import hashlib
 import logging
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -278,12 +279,25 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     """The maximal-mean-power curve over several rides, its envelope, and which ride set each point.
 
     Columns ``duration_s, power_w, envelope_power_w, source`` (see :data:`MMP_CSV_HEADER`);
-    ``attrs["notes"]`` holds the warnings raised while reading the rides.
+    ``attrs["notes"]`` holds the warnings raised while reading the rides. A ride given twice
+    (the same file, or another file with the same bytes: a copy) is counted once, with a
+    warning: the curve is the same either way, but the rider meant to give two rides.
     """
     best = np.full(len(durations_s), np.nan)
     source = [""] * len(durations_s)
     notes = []
+    seen = {}  # the bytes' digest -> the first path with them
     for path in paths:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else None
+        if digest is not None and digest in seen:
+            first = seen[digest]
+            what = "given twice" if Path(path).resolve() == Path(first).resolve() else f"the same bytes as {first}"
+            message = f"{what}: counted once (one ride, not two)"
+            notes.append(f"{Path(path).name}: {message}")
+            log.warning("%s: %s", path, message)
+            continue
+        if digest is not None:
+            seen[digest] = path
         ride = read_ride(path)
         b = best_mean_power(one_hz_pieces(*ride_power(ride)), durations_s)
         notes += [f"{Path(path).name}: {n}" for n in ride.notes]
