@@ -374,6 +374,21 @@ def test_rider_assumptions_command_lists_every_card_as_written(tmp_path, capsys)
     assert out.with_suffix(".md").read_text().count("\n") >= len(table) + 2  # header, rule, rows
 
 
+def test_validate_still_writes_the_assumptions_table_when_asked(tmp_path, monkeypatch):
+    """``validate --assumptions`` (for a user outside the pipeline): the same table as
+    ``rider-assumptions`` writes, here with the reference data absent (seconds)."""
+    monkeypatch.delenv("CI", raising=False)
+    out = tmp_path / "out"
+    common = ["--priors", str(REPO / "data/input-priors.yaml")]
+    assert cli(["validate", "--results", "", "--race-days", str(REPO / "data/race-days.yaml"), *common,
+                "--courses", str(tmp_path), "--fits", str(tmp_path), "--riders-dir", str(REPO / "data/riders"),
+                "--table", str(out / "v"), "--assumptions", str(out / "a"), "--figure", str(out / "f"),
+                "--tornado-dir", str(out), "--draws", str(out / "d.parquet")]) == 0
+    assert cli(["rider-assumptions", "--riders-dir", str(REPO / "data/riders"), *common, "-o", str(out / "b")]) == 0
+    assert (out / "a.md").read_text() == (out / "b.md").read_text()
+    assert "reference data absent" in (out / "v.md").read_text()
+
+
 @pytest.mark.parametrize("make, problem", [
     (lambda d: d / "nowhere", "not a folder"),
     (lambda d: d, "no rider card"),

@@ -298,12 +298,14 @@ def _validate(args):
                  # the races' figures go in last, after minutes of draws: their folder is checked first
                  "--tornado-dir": Path(args.tornado_dir) / "validation-tornado.png"})
     cfg = _config(args)
+    # Before minutes of draws: a card of the folder it cannot read is refused first.
+    assumptions = assumptions_table(args.riders_dir, read_priors(args.priors)) if args.assumptions else None
     # --results '' (what the pipeline passes when the reference data is absent): not there.
     res = run_configured(cfg, _params(args, cfg), args.race_days, args.priors, args.results, args.courses, args.fits,
                          args.riders_dir, args.races)
     write_csv_md(res.table, Path(args.table))
-    if args.assumptions:
-        write_csv_md(assumptions_table(args.riders_dir, read_priors(args.priors)), Path(args.assumptions))
+    if assumptions is not None:
+        write_csv_md(assumptions, Path(args.assumptions))
     meta = {"settings": res.summary.get("settings"), "note": res.note}
     write_parquet(res.draws, Path(args.draws), meta)
     write_json(res.summary, Path(args.draws).with_suffix(".json"))
