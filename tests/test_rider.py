@@ -302,8 +302,45 @@ def test_the_card_given_as_the_rider_is_explained(tmp_path, capsys):
     capsys.readouterr()
     assert cli(["simulate", "--course", str(course), "--rider", str(riders / "ganna.yaml"), "--power", "400"]) == 2
     assert "a fitted rider is the JSON `ttpace fit` writes" in capsys.readouterr().err
-    assert cli(["simulate", "--course", str(course), "--rider", str(fitted), "--power", "400"]) == 2
+    # The card gone that the fit recorded: the line names --rider-card.
+    curve, card = tmp_path / "me.mmp.csv", tmp_path / "me.yaml"
+    curve.write_text((riders / "ganna.mmp.csv").read_text())
+    card.write_text((riders / "ganna.yaml").read_text())
+    mine = tmp_path / "me.json"
+    assert cli(["fit", str(curve), "-o", str(mine)]) == 0
+    card.unlink()
+    capsys.readouterr()
+    assert cli(["simulate", "--course", str(course), "--rider", str(mine), "--power", "400"]) == 2
     assert capsys.readouterr().err.startswith("ttpace: error: --rider-card: mass_kg: no rider card given")
+
+
+def test_without_a_card_the_one_the_fit_recorded_is_used_and_named(tmp_path, capsys):
+    """``simulate`` and ``optimize`` with a fitted rider and no --rider-card race with the card
+    ``ttpace fit`` recorded (here the one beside the curve): the same numbers as with it given,
+    and a warning naming it."""
+    riders = Path(__file__).resolve().parents[1] / "data" / "riders"
+    course = tmp_path / "flat.parquet"
+    assert cli(["course", "data/tracks/demo-flat-p2p.gpx", "-o", str(course)]) == 0
+    fitted = tmp_path / "ganna.json"
+    assert cli(["fit", str(riders / "ganna.mmp.csv"), "-o", str(fitted)]) == 0
+    recorded = json.loads(fitted.read_text())["card_file"]
+    assert Path(recorded).resolve() == (riders / "ganna.yaml").resolve()
+    def finish_s(command, out, tag):
+        if command[0] == "simulate":
+            return json.loads(out)["finish_time_s"]
+        return json.loads((tmp_path / f"plan-{tag}.json").read_text())["finish_time_s"]
+
+    for command in (["simulate", "--power", "400", "--json"], ["optimize"]):
+        capsys.readouterr()
+        base = [command[0], "--course", str(course), "--rider", str(fitted), *command[1:]]
+        out = (lambda tag: ["-o", str(tmp_path / f"plan-{tag}.csv")]) if command[0] == "optimize" else (lambda tag: [])
+        assert cli([*base, "--rider-card", str(riders / "ganna.yaml"), *out("given")]) == 0
+        given = capsys.readouterr()
+        assert "no --rider-card given" not in given.err
+        assert cli([*base, *out("defaulted")]) == 0
+        defaulted = capsys.readouterr()
+        assert f"no --rider-card given: using the card the fit of {fitted} recorded, {recorded}" in defaulted.err
+        assert finish_s(command, defaulted.out, "defaulted") == finish_s(command, given.out, "given")
 
 
 def test_a_curve_without_maximal_short_efforts_is_warned_of(tmp_path, capsys):

@@ -43,9 +43,26 @@ def _config(args) -> cfgmod.Config:
 def _model_inputs(args) -> dict:
     from .course import segments_path_for
 
+    _recorded_card(args)
     return {"--course": args.course, "--segments": args.segments or segments_path_for(args.course),
             "--rider": args.rider,
             "--rider-card": args.rider_card}
+
+
+def _recorded_card(args):
+    """No ``--rider-card``: the card the fit recorded (``ttpace fit --card``), where it still is.
+
+    Named in a warning, since the card's masses and CdA set the physics; with no card
+    recorded, or the recorded one gone, the command goes on without one (and says what
+    is missing where it needs a card)."""
+    from .rider import read_fitted
+
+    if args.rider_card or not args.rider or not Path(args.rider).is_file():
+        return
+    recorded = read_fitted(args.rider).get("card_file")
+    if recorded and Path(recorded).is_file():
+        args.rider_card = recorded
+        log.warning("no --rider-card given: using the card the fit of %s recorded, %s", args.rider, recorded)
 
 
 def _load_model(args, params):
@@ -397,10 +414,13 @@ def _add_settings(p, weather=False):
         p.add_argument("--weather", metavar="NAME", help="weather scenario of the config (its wind, rain and air)")
 
 
+RECORDED_CARD_HELP = "rider card YAML (mass, bike mass, CdA, C_rr; default: the card the fit recorded, if still there)"
+
+
 def _add_model_args(p):
     p.add_argument("--course", required=True, help="course Parquet (results/courses/NAME.parquet)")
     p.add_argument("--rider", required=True, help="fitted rider JSON (results/riders/NAME.json)")
-    p.add_argument("--rider-card", help="rider card YAML (mass, bike mass, CdA, C_rr)")
+    p.add_argument("--rider-card", help=RECORDED_CARD_HELP)
     p.add_argument("--segments", help="segments CSV (default: beside the course)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="override a model parameter (repeatable): " + ", ".join(_param_names()))
@@ -509,7 +529,7 @@ def build_parser():
     st.add_argument("--course", required=True)
     st.add_argument("--segments")
     st.add_argument("--rider", required=True)
-    st.add_argument("--rider-card")
+    st.add_argument("--rider-card", help=RECORDED_CARD_HELP)
     st.add_argument("--plans", nargs="+", required=True, help="plan CSVs (with their JSON); one must be calm")
     _option(st, "--speeds", "studies.wind_grid.speeds_mps", _floats, metavar="MPS,MPS,...")
     _option(st, "--directions", "studies.wind_grid.directions", int)
