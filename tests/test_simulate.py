@@ -156,6 +156,31 @@ def test_vectorised_equals_one_at_a_time_and_trace():
     np.testing.assert_array_equal(last, many.split_times_s[7])
 
 
+def test_read_only_inputs_race_on_the_kernels_one_compiled_type(tmp_path):
+    """A plan read back with pandas (read-only arrays under its copy-on-write) or a
+    broadcast power races as the same array as a fresh one: numba types a read-only array
+    as another type, so it compiled the whole kernel a second time (44 s on a fresh cache),
+    once in every first job that raced a plan it read. Same results, and the kernel has no
+    read-only argument type in this process (the assertion that failed before)."""
+    from numba import types
+
+    from ttpace.simulate import _advance
+
+    model = RaceModel(FLAT, SEGS, RIDER, ph.ModelParams(mass_kg=75.0))
+    pd.DataFrame({"power_w": [420.0, 380.0]}).to_csv(tmp_path / "plan.csv", index=False)
+    read = pd.read_csv(tmp_path / "plan.csv")["power_w"].to_numpy()
+    broadcast = np.broadcast_to(np.array([420.0, 380.0]), (3, 2))
+    assert not read.flags.writeable and not broadcast.flags.writeable  # what the test is about
+    fresh = model.simulate(np.array([[420.0, 380.0]]))
+    assert model.simulate(read[None, :]).finish_time_s[0] == fresh.finish_time_s[0]
+    assert np.all(model.simulate(broadcast).finish_time_s == fresh.finish_time_s[0])
+    assert model.trace(read)["time_s"].iloc[-1] == fresh.finish_time_s[0]
+    rates = model.rates(read[None, :])
+    model.advance(model.initial_state(1), read[None, :], rates=tuple(np.broadcast_to(r, r.shape) for r in rates))
+    kinds = [a for sig in _advance.signatures for a in sig if isinstance(a, types.Array)]
+    assert kinds and all(a.mutable for a in kinds)
+
+
 def test_shared_openings_race_as_the_whole_batch(monkeypatch):
     """Strategies with the same wind and the same powers so far are raced once up to where
     they part (:meth:`RaceModel._race_shared_openings`): every result, to the last bit, as

@@ -610,6 +610,16 @@ class RaceState:
         return RaceState(*(a[idx] for a in self._arrays()))
 
 
+def _kernel_array(a):
+    """``a`` as the kernel takes it: float64, C-contiguous and writable (copied if not).
+
+    Writable although the kernel only reads these: numba compiles a read-only array as
+    another type, so a read-only input (a plan read with pandas 3, whose ``to_numpy`` gives
+    read-only views, or an array from ``np.broadcast_to``) compiled the whole kernel a
+    second time, 44 s on a fresh cache here, in every first job that raced a plan it read."""
+    return np.require(a, dtype=float, requirements=("C", "W"))
+
+
 def _group_ids(group, values):
     """Split groups by a value: (a member of each new group, the new group of each member),
     the new groups numbered from 0 in the order they first appear.
@@ -782,21 +792,20 @@ class RaceModel:
         (cells covered, 5) array that receives strategy 0 at every cell end.
         """
         last_segment = self.n_segments if last_segment is None else last_segment
-        power = np.ascontiguousarray(np.asarray(power_w, dtype=float).T)
+        power = _kernel_array(np.asarray(power_w, dtype=float).T)
         if power.shape != (last_segment - first_segment, state.v.size):
             raise ValueError(f"power must be (n, {last_segment - first_segment}), got {power.T.shape}")
-        rc, rl = self.rates(power) if rates is None else (np.ascontiguousarray(rates[0].T),
-                                                            np.ascontiguousarray(rates[1].T))
+        rc, rl = self.rates(power) if rates is None else (rates[0].T, rates[1].T)
         c0, c1 = self.seg_first_cell[first_segment], self.seg_end_cell[last_segment - 1] + 1
         split_arr = np.empty((0, state.v.size)) if splits is None else np.empty((power.shape[0], state.v.size))
         wind_n, wind_e = self.strategy_winds(wind_speed_mps, wind_from_deg, state.v.size)
         rec = np.empty((0, 5)) if record is None else record
         phys, p = self.resolved, self.params
         _advance(state.v, state.t, state.e, state.e_min, state.work, state.coast, state.stalled, power,
-                 np.ascontiguousarray(rc, dtype=float), np.ascontiguousarray(rl, dtype=float), self.rest_rates[0],
+                 _kernel_array(rc), _kernel_array(rl), self.rest_rates[0],
                  self.rest_rates[1], wind_n, wind_e,
                  float(self.exhausted_power_w), self.cell_seg[c0:c1] - first_segment,
-                 np.ascontiguousarray(self.cells[c0:c1]), phys.tuck_cda_factor, 1.0 if phys.apparent_wind else 0.0,
+                 _kernel_array(self.cells[c0:c1]), phys.tuck_cda_factor, 1.0 if phys.apparent_wind else 0.0,
                  self.inv_mi, self.eta, phys.max_pedalling_speed_mps, p.stall_speed_mps, p.step_tolerance,
                  p.substeps, split_arr, self.seg_end_cell[first_segment:last_segment] - c0, rec)
         if splits is not None:
