@@ -11,6 +11,8 @@ from ttpace import power_models as pm
 from ttpace import rider as R
 from ttpace.cli import main as cli
 
+REPO = Path(__file__).resolve().parents[1]
+
 DURATIONS = np.array([1, 5, 15, 30, 60, 120, 180, 300, 600, 900, 1200, 1800, 2400, 3600, 5400])
 PARAM_SETS = [  # (CP, W', Pmax, A): a TT specialist, a puncheur, an elite woman
     (450.0, 25000.0, 1300.0, 25.0),
@@ -355,3 +357,21 @@ def test_a_curve_without_maximal_short_efforts_is_warned_of(tmp_path, capsys):
     captured = capsys.readouterr()
     assert json.loads(captured.out)["w_prime_j"] == pytest.approx(3000.0, rel=1e-3)
     assert "W' of 3.0 kJ is under 5 kJ" in captured.err and "no rider card" in captured.err
+
+
+def test_racing_a_fitted_rider_does_not_import_the_fitting_library(tmp_path):
+    """lmfit (and the scipy.stats it imports) is the fit's alone: imported with the rider
+    module it cost 0.9 s at the start of every pipeline job that reads a fitted rider (an
+    optimize job on a demo course: 3.95 s, 2.96 s without). A child process runs
+    ``ttpace simulate`` on a fitted rider and has neither module loaded (both were before)."""
+    import subprocess
+    import sys
+
+    course, fitted = tmp_path / "flat.parquet", tmp_path / "ganna.json"
+    cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)])
+    cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(fitted)])
+    code = ("import sys\nfrom ttpace.cli import main\n"
+            f"main(['simulate', '--course', {str(course)!r}, '--rider', {str(fitted)!r}, '--power', '400'])\n"
+            "print(sorted(m for m in ('lmfit', 'scipy.stats') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "finish" in out.stdout and out.stdout.strip().splitlines()[-1] == "[]", out.stdout + out.stderr

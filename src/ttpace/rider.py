@@ -8,7 +8,6 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import lmfit
 import numpy as np
 import pandas as pd
 
@@ -160,6 +159,10 @@ def read_mmp(path) -> pd.DataFrame:
 
 
 def _fit(model_fn, names, init, lower, upper, t, p, fixed, path):
+    # Imported here, not with the module: lmfit imports scipy.stats, 0.9 s of every pipeline
+    # job's start, and only the fit needs it (the other jobs read a fitted rider).
+    import lmfit
+
     params = lmfit.Parameters()
     for n, v0, lo, hi in zip(names, init, lower, upper):
         if n in fixed:
