@@ -183,9 +183,13 @@ rule validation:
         "results/logs/validation.log",
     benchmark:
         "results/benchmarks/validation.tsv"
+    priority: 50
     conda:
         "../envs/ttpace.yaml"
-    threads: 2
+    # One thread, and a priority that starts it as soon as its inputs are there: on two
+    # threads the run's longest job waited for both cores and ran alone at the end, one of
+    # them mostly idle (174 s wall for 262 s of CPU); on one it runs beside the plans.
+    threads: 1
     params:
         # No rider validated (no reference data): the folder is named, never read.
         riders_dir=lambda w, input: (

@@ -165,9 +165,11 @@ rule convergence:
         "results/logs/convergence.log",
     benchmark:
         "results/benchmarks/convergence.tsv"
+    priority: 50
     conda:
         "../envs/ttpace.yaml"
-    threads: 2
+    # One thread and an early start, as validation: on two it ran alone at the run's end.
+    threads: 1
     params:
         settings=settings(
             "model", "optimizer", "studies", weather=RACE_PLAN_WEATHER, paper=True
