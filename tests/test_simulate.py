@@ -156,6 +156,30 @@ def test_vectorised_equals_one_at_a_time_and_trace():
     np.testing.assert_array_equal(last, many.split_times_s[7])
 
 
+def test_one_thread_and_two_give_the_same_bits():
+    """The pipeline runs validation and convergence on one thread, the plans' numbers having
+    come from however many threads a job had: blocks of strategies are raced independently
+    (no sum across them), so the thread count changes no bit. Several blocks, wind, corners."""
+    import numba
+
+    course = make_course(3000, lambda d: 30 * np.sin(d / 500), heading=lambda d: (d / 10) % 360,
+                         radius=lambda d: np.where(d % 700 < 20, 20.0, np.inf))
+    segs = pd.DataFrame({"segment_id": [1, 2], "start_m": [0.0, 1200.0], "end_m": [1200.0, 3000.0]})
+    model = RaceModel(course, segs, RIDER, ph.ModelParams(wind_speed_mps=5, wind_from_deg=30, mass_kg=75.0))
+    p = np.random.default_rng(5).uniform(250, 650, (1100, 2))
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = model.simulate(p, splits=True)
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = model.simulate(p, splits=True)
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one.finish_time_s, two.finish_time_s)
+    np.testing.assert_array_equal(one.split_times_s, two.split_times_s)
+    np.testing.assert_array_equal(one.min_energy, two.min_energy)
+
+
 def test_read_only_inputs_race_on_the_kernels_one_compiled_type(tmp_path):
     """A plan read back with pandas (read-only arrays under its copy-on-write) or a
     broadcast power races as the same array as a fresh one: numba types a read-only array

@@ -188,7 +188,9 @@ rule validation:
         "../envs/ttpace.yaml"
     # One thread, and a priority that starts it as soon as its inputs are there: on two
     # threads the run's longest job waited for both cores and ran alone at the end, one of
-    # them mostly idle (174 s wall for 262 s of CPU); on one it runs beside the plans.
+    # them mostly idle (174 s wall for 262 s of CPU); on one it runs beside the plans. The
+    # results are the same on any thread count: the kernel gives each race the same bits
+    # (tests/test_simulate.py, test_one_thread_and_two_give_the_same_bits).
     threads: 1
     params:
         # No rider validated (no reference data): the folder is named, never read.
