@@ -296,9 +296,9 @@ def test_a_rider_raced_with_another_card_is_warned_of(tmp_path, capsys):
 def test_the_card_given_as_the_rider_is_explained(tmp_path, capsys):
     """A rider card YAML where the fitted JSON belongs: the line says which file goes where; no
     card at all: the line names --rider-card."""
-    riders = Path(__file__).resolve().parents[1] / "data" / "riders"
+    riders = REPO / "data" / "riders"
     course = tmp_path / "flat.parquet"
-    assert cli(["course", "data/tracks/demo-flat-p2p.gpx", "-o", str(course)]) == 0
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
     fitted = tmp_path / "ganna.json"
     assert cli(["fit", str(riders / "ganna.mmp.csv"), "-o", str(fitted)]) == 0
     capsys.readouterr()
@@ -320,9 +320,9 @@ def test_without_a_card_the_one_the_fit_recorded_is_used_and_named(tmp_path, cap
     """``simulate`` and ``optimize`` with a fitted rider and no --rider-card race with the card
     ``ttpace fit`` recorded (here the one beside the curve): the same numbers as with it given,
     and a warning naming it."""
-    riders = Path(__file__).resolve().parents[1] / "data" / "riders"
+    riders = REPO / "data" / "riders"
     course = tmp_path / "flat.parquet"
-    assert cli(["course", "data/tracks/demo-flat-p2p.gpx", "-o", str(course)]) == 0
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
     fitted = tmp_path / "ganna.json"
     assert cli(["fit", str(riders / "ganna.mmp.csv"), "-o", str(fitted)]) == 0
     recorded = json.loads(fitted.read_text())["card_file"]
@@ -368,8 +368,8 @@ def test_racing_a_fitted_rider_does_not_import_the_fitting_library(tmp_path):
     import sys
 
     course, fitted = tmp_path / "flat.parquet", tmp_path / "ganna.json"
-    cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)])
-    cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(fitted)])
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(fitted)]) == 0
     code = ("import sys\nfrom ttpace.cli import main\n"
             f"main(['simulate', '--course', {str(course)!r}, '--rider', {str(fitted)!r}, '--power', '400'])\n"
             "print(sorted(m for m in ('lmfit', 'scipy.stats') if m in sys.modules))\n")

@@ -20,7 +20,6 @@ when 45 does not divide 60. A fit uses the non-increasing envelope
 
 from __future__ import annotations
 
-import hashlib
 import logging
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -30,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import InputError, atomic_output
+from .provenance import sha256_of
 
 log = logging.getLogger(__name__)
 
@@ -288,7 +288,7 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     notes = []
     seen = {}  # the bytes' digest -> the first path with them
     for path in paths:
-        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else None
+        digest = sha256_of(path) if Path(path).is_file() else None
         if digest is not None and digest in seen:
             first = seen[digest]
             what = "given twice" if Path(path).resolve() == Path(first).resolve() else f"the same bytes as {first}"
