@@ -253,6 +253,21 @@ def test_snakemake_dry_run_refuses_bad_overrides_in_one_line(override, named, tm
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("key, problem", [("riders_dir", "no rider card"), ("tracks_dirs", "no course")])
+def test_snakemake_dry_run_refuses_an_empty_folder_in_one_line(key, problem, tmp_path):
+    """No rider card, or no course: nothing to plan, said in one line naming the folder
+    (it was an IndexError traceback from the first rule that looked for a card)."""
+    snakemake = Path(sys.executable).parent / "snakemake"
+    value = str(tmp_path) if key == "riders_dir" else f"[{tmp_path}]"
+    proc = subprocess.run([str(snakemake), "-n", "-q", "--directory", str(REPO), "--snakefile",
+                           str(REPO / "Snakefile"), "--config", f"{key}={value}"],
+                          capture_output=True, text=True, env={**os.environ, "TTPACE_SHARED_DATA": "/nonexistent"})
+    assert proc.returncode != 0
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("ttpace: error:")]
+    assert len(errors) == 1 and problem in errors[0] and str(tmp_path) in errors[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder anyway")
 def test_read_only_folder_is_refused_before_any_work(tmp_path, capsys):
     ro = tmp_path / "ro"

@@ -61,6 +61,18 @@ except InputError as exc:
 COURSES = list(COURSE_FILES)
 RIDER_CARDS = _select(discover_riders(config["riders_dir"]), config["riders"], "riders")
 RIDERS = list(RIDER_CARDS)
+# Nothing to plan: said in one line here, not as a traceback from the first rule that
+# looks for a card or a course.
+if not RIDERS:
+    sys.exit(
+        f"ttpace: error: {config['riders_dir']}: no rider card (NAME.yaml with NAME.mmp.csv"
+        " beside it)"
+    )
+if not COURSES:
+    sys.exit(
+        f"ttpace: error: {', '.join(config['tracks_dirs'])}: no course (NAME.gpx or"
+        " NAME.profile.csv)"
+    )
 
 SHARED_DATA = os.environ.get("TTPACE_SHARED_DATA") or config["shared_data"]
 
