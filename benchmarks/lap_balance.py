@@ -97,18 +97,27 @@ def main(argv=None):
         "linear recovery, half rate": ({}, "linear_half", default),
     }
     print("| variant | finish [s] | lap 1 [s] | lap 2 [s] | time, lap 2 vs 1 | power, lap 2 vs 1 | "
-          "power from 2 km into each lap, lap 2 vs 1 |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+          "power from 2 km into each lap, lap 2 vs 1 | raced in the default model [s] | "
+          "time, power, lap 2 vs 1 there |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    reference = RaceModel(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve"), card)
+    default_time_s = None
     for name, (params, recovery, opt) in variants.items():
         model_class = type("Model", (RecoveryVariant,), {"recovery": recovery})
         model = model_class(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve", **params), card)
-        _, trace, summary = make_plan(model, opt, {})
+        plan, trace, summary = make_plan(model, opt, {})
         laps = lap_table(trace, starts)
         ends = list(starts[1:]) + [float(trace["distance_m"].iloc[-1])]
         settled = [settled_power_w(trace, a, b) for a, b in zip(starts, ends)]
+        there = reference.trace(plan["power_w"].to_numpy(float))
+        there_s = float(there["time_s"].iloc[-1])
+        default_time_s = there_s if default_time_s is None else default_time_s  # the first variant's
+        laps_there = lap_table(there, starts)
         print(f"| {name} | {summary['finish_time_s']:,.1f} | {laps['time_s'].iloc[0]:,.1f} | "
               f"{laps['time_s'].iloc[1]:,.1f} | {laps['time_vs_lap_1'].iloc[1]:+.2%} | "
-              f"{laps['power_vs_lap_1'].iloc[1]:+.2%} | {settled[1] / settled[0] - 1:+.2%} |", flush=True)
+              f"{laps['power_vs_lap_1'].iloc[1]:+.2%} | {settled[1] / settled[0] - 1:+.2%} | "
+              f"{there_s:,.1f} ({there_s - default_time_s:+.1f}) | {laps_there['time_vs_lap_1'].iloc[1]:+.2%}, "
+              f"{laps_there['power_vs_lap_1'].iloc[1]:+.2%} |", flush=True)
 
 
 if __name__ == "__main__":
