@@ -313,7 +313,51 @@ def test_the_card_given_as_the_rider_is_explained(tmp_path, capsys):
     card.unlink()
     capsys.readouterr()
     assert cli(["simulate", "--course", str(course), "--rider", str(mine), "--power", "400"]) == 2
-    assert capsys.readouterr().err.startswith("ttpace: error: --rider-card: mass_kg: no rider card given")
+    err = capsys.readouterr().err
+    assert err.startswith("ttpace: error: --rider-card: mass_kg: no rider card given")
+    assert f"the card the fit of {mine} recorded is not there: {card}" in err and err.count("\n") == 1
+
+
+def test_a_fit_made_in_one_folder_finds_its_card_from_another(tmp_path, monkeypatch, capsys):
+    """``ttpace fit`` with a relative card path, then ``simulate`` from another folder: the
+    recorded relative path means nothing there, so the card is found where it was at the fit
+    (the same finishing time as with --rider-card). Where the relative path does lead to a
+    card, but another one (another project's card of the same name), the one with the fit's
+    sha256 is taken."""
+    riders = REPO / "data" / "riders"
+    project, elsewhere = tmp_path / "project", tmp_path / "elsewhere"
+    (project / "riders").mkdir(parents=True)
+    elsewhere.mkdir()
+    (project / "riders" / "me.mmp.csv").write_text((riders / "ganna.mmp.csv").read_text())
+    (project / "riders" / "me.yaml").write_text((riders / "ganna.yaml").read_text())
+    course, fitted = tmp_path / "flat.parquet", tmp_path / "me.json"
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
+    monkeypatch.chdir(project)
+    assert cli(["fit", "riders/me.mmp.csv", "--card", "riders/me.yaml", "-o", str(fitted)]) == 0
+    assert json.loads(fitted.read_text())["card_file"] == "riders/me.yaml"
+    monkeypatch.chdir(elsewhere)
+    race = ["simulate", "--course", str(course), "--rider", str(fitted), "--power", "400", "--json"]
+    capsys.readouterr()
+    assert cli([*race, "--rider-card", str(project / "riders" / "me.yaml")]) == 0
+    given = json.loads(capsys.readouterr().out)["finish_time_s"]
+    assert cli(race) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["finish_time_s"] == given
+    assert f"recorded, {project / 'riders' / 'me.yaml'}" in out.err and "changed since" not in out.err
+    # Another card at the recorded relative path, here: not the fit's, so not the one raced.
+    (elsewhere / "riders").mkdir()
+    (elsewhere / "riders" / "me.yaml").write_text((riders / "dygert.yaml").read_text())
+    assert cli(race) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["finish_time_s"] == given
+    assert f"recorded, {project / 'riders' / 'me.yaml'}" in out.err
+    # The fit's own card edited since (a corrected mass) and moved out of reach: the other is
+    # taken, and the warning says it is not the card fitted with.
+    (project / "riders" / "me.yaml").unlink()
+    assert cli(race) == 0
+    out = capsys.readouterr()
+    assert "recorded, riders/me.yaml (changed since the fit)" in out.err
+    assert json.loads(out.out)["finish_time_s"] != given
 
 
 def test_without_a_card_the_one_the_fit_recorded_is_used_and_named(tmp_path, capsys):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from . import config as cfgmod
 from .errors import InputError, atomic_output
-from .provenance import all_or_nothing, check_paths
+from .provenance import all_or_nothing, check_paths, sha256_of
 
 log = logging.getLogger("ttpace")
 
@@ -52,17 +52,28 @@ def _model_inputs(args) -> dict:
 def _recorded_card(args):
     """No ``--rider-card``: the card the fit recorded (``ttpace fit --card``), where it still is.
 
-    Named in a warning, since the card's masses and CdA set the physics; with no card
-    recorded, or the recorded one gone, the command goes on without one (and says what
-    is missing where it needs a card)."""
+    Looked for as recorded (relative to the folder the command runs in) and where it was
+    when fitted (``card_file_resolved``), so that a fit made in the project's folder is
+    raced from any other; of those that exist, the one whose sha256 is the fit's comes
+    first. Named in a warning, since the card's masses and CdA set the physics; with no
+    card recorded, or none of the recorded places there, the command goes on without one
+    (where it needs a card, its error line says what was looked for)."""
     from .rider import read_fitted
 
     if args.rider_card or not args.rider or not Path(args.rider).is_file():
         return
-    recorded = read_fitted(args.rider).get("card_file")
-    if recorded and Path(recorded).is_file():
-        args.rider_card = recorded
-        log.warning("no --rider-card given: using the card the fit of %s recorded, %s", args.rider, recorded)
+    fitted = read_fitted(args.rider)
+    places = list(dict.fromkeys(p for p in (fitted.get("card_file"), fitted.get("card_file_resolved")) if p))
+    found = [p for p in places if Path(p).is_file()]
+    if not found:
+        if places:  # warnings are shown only on success: said in the error line, if one comes (main)
+            args.recorded_card_missing = (f"the card the fit of {args.rider} recorded is not there: "
+                                          f"{' or '.join(places)}, from {Path.cwd()}")
+        return
+    same = [p for p in found if sha256_of(p) == fitted.get("card_sha256")]
+    args.rider_card = (same or found)[0]
+    log.warning("no --rider-card given: using the card the fit of %s recorded, %s%s", args.rider, args.rider_card,
+                "" if same else " (changed since the fit)")
 
 
 def _load_model(args, params):
@@ -688,7 +699,9 @@ def main(argv=None):
         with all_or_nothing():
             args.func(args)
     except InputError as exc:
-        print("ttpace: error: " + " ".join(str(exc).split()), file=sys.stderr)
+        missing = getattr(args, "recorded_card_missing", None)
+        note = f" ({missing})" if missing and exc.path == "--rider-card" else ""
+        print("ttpace: error: " + " ".join((str(exc) + note).split()), file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 1

@@ -271,7 +271,9 @@ def fit_rider(mmp_path, card_path=None) -> dict:
     result["input_file"] = str(mmp_path)
     result["input_sha256"] = sha256_of(mmp_path)
     if card:
-        result["card_file"] = str(card.path)
+        result["card_file"] = str(card.path)  # as given: a path relative to the project, in the pipeline
+        # Where it is on this machine too: a command run from another folder finds it there.
+        result["card_file_resolved"] = str(card.path.resolve())
         result["card_sha256"] = sha256_of(card.path)
         result["card_name"] = card.name
         result["fit_note"] = card.fit_note
