@@ -197,3 +197,36 @@ def test_plan_for_another_course_refused(plan_files, tmp_path, capsys):
                 "-o", str(out)]) == 2
     assert capsys.readouterr().err == f"ttpace: error: {broken}: header: missing column split_time_s " \
                                       "(this plan needs segment_id, start_m, end_m, power_w, split_time_s)\n"
+
+
+def test_export_refuses_to_overwrite_the_plans_own_files(plan_files, capsys):
+    """-o onto the plan's JSON summary (or its trace) was written over it, and the plan then
+    failed to load ("not a plan summary"): both are inputs, refused like the plan itself."""
+    summary = plan_files["plan"].with_suffix(".json")
+    before = summary.read_bytes()
+    for target, what in ((summary, "plan (its JSON summary)"),
+                         (plan_files["plan"].with_suffix(".trace.parquet"), "plan (its trace)")):
+        capsys.readouterr()
+        assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]), "--format",
+                    "fit-workout", "-o", str(target)]) == 2
+        assert capsys.readouterr().err == f"ttpace: error: -o: {target}: would overwrite the input given as {what}\n"
+    assert summary.read_bytes() == before and not plan_files["plan"].with_suffix(".trace.parquet").exists()
+
+
+def test_an_interrupted_command_leaves_no_output_and_no_traceback(plan_files, tmp_path, monkeypatch, capsys):
+    """Ctrl-C in the middle of a command: one line, exit 130 (the shell's for SIGINT), and what
+    was being written removed (the same transaction as a refused input)."""
+    from ttpace import export
+    from ttpace.errors import atomic_output
+
+    def interrupted(plan_path, course_path, fmt, output, *rest):
+        with atomic_output(output) as tmp:
+            tmp.write_bytes(b"half a file")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(export, "export_plan", interrupted)
+    out = tmp_path / "w.fit"
+    assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]), "--format", "fit-workout",
+                "-o", str(out)]) == 130
+    assert capsys.readouterr().err == "ttpace: interrupted; no output written\n"
+    assert list(tmp_path.iterdir()) == []

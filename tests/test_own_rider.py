@@ -36,7 +36,7 @@ def walkthrough():
 
 def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsys):
     card, commands = walkthrough()
-    assert [c[1] for c in commands] == ["mmp", "fit", "aero", "course", "optimize", "export", "export"]
+    assert [c[1] for c in commands] == ["mmp", "fit", "aero", "course", "optimize", "export", "export", "race-plan"]
     (tmp_path / "data" / "riders").mkdir(parents=True)
     (tmp_path / "data" / "riders" / "me.yaml").write_text(card)
     shutil.copytree(REPO / "data" / "tracks", tmp_path / "data" / "tracks")
@@ -76,3 +76,7 @@ def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsy
         names = [f.get_value("name") for f in reader
                  if f.frame_type == fitdecode.FIT_FRAME_DATA and f.name == "course_point"]
     assert names[0] == f"S1 {plan['power_w'].iloc[0]:.0f} W" and len(names) == len(steps)
+    # The page, named from the card the plan recorded (no --rider-card given to race-plan).
+    assert (tmp_path / "results" / "me-race-plan.png").stat().st_size > 0
+    assert (tmp_path / "results" / "me-race-plan.pdf").read_bytes().startswith(b"%PDF")
+

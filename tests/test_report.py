@@ -1,5 +1,6 @@
 """The report's index: its captions give the numbers of the configuration the run used."""
 
+import json
 import re
 
 import numpy as np
@@ -165,7 +166,9 @@ def test_race_plan_power_axis_spans_a_tenth_of_the_mean_either_side(tmp_path):
 
 def test_race_plan_names_default_from_the_files(tmp_path):
     """--course-name and --weather may be left out (they were required): the page is made
-    with the course file's name and the plan's (WEATHER.csv)."""
+    with the course file's name and the plan's (WEATHER.csv); --rider-name too: the name on
+    the card the plan was made with, and where it records none, the plan's folder (as
+    ``ttpace export`` names the workout)."""
     import matplotlib.pyplot as plt
     from bad_inputs import make_good
 
@@ -177,6 +180,13 @@ def test_race_plan_names_default_from_the_files(tmp_path):
     assert out.with_suffix(".png").exists() and out.with_suffix(".pdf").exists()
     fig = race_plan_figure(g.course, g.plan)
     title = fig._suptitle.get_text()
-    # road.parquet and calm.csv: "rider — road", planned for calm (said once: not "calm (calm, ...)")
-    assert title.startswith("rider — road\n") and title.endswith("planned for: calm, dry road"), title
+    # road.parquet and calm.csv: "Filippo Ganna — road" (the card optimize was given), planned for
+    # calm (said once: not "calm (calm, ...)")
+    assert title.startswith("Filippo Ganna — road\n") and title.endswith("planned for: calm, dry road"), title
+    plt.close(fig)
+    summary = json.loads(g.plan.with_suffix(".json").read_text())
+    del summary["inputs"]["rider_card"]
+    g.plan.with_suffix(".json").write_text(json.dumps(summary))
+    fig = race_plan_figure(g.course, g.plan)  # no card recorded: the folders RIDER/COURSE/calm.csv name him
+    assert fig._suptitle.get_text().startswith(f"{g.plan.parent.parent.name} — road\n")
     plt.close(fig)

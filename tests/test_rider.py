@@ -419,3 +419,25 @@ def test_racing_a_fitted_rider_does_not_import_the_fitting_library(tmp_path):
             "print(sorted(m for m in ('lmfit', 'scipy.stats') if m in sys.modules))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "finish" in out.stdout and out.stdout.strip().splitlines()[-1] == "[]", out.stdout + out.stderr
+
+
+def test_racing_without_a_card_says_what_is_guessed(tmp_path, capsys):
+    """No card, the mass by --param: the realistic profile's bike mass and CdA are raced, which
+    no one gave; the warning names both with their values, and goes where both are given."""
+    course, fitted = tmp_path / "flat.parquet", tmp_path / "nocard.json"
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(REPO / "data" / "riders" / "ganna.mmp.csv"), "-o", str(fitted)]) == 0
+    recorded = json.loads(fitted.read_text())
+    for key in ("card_file", "card_file_resolved"):  # a fit that recorded no card
+        del recorded[key]
+    fitted.write_text(json.dumps(recorded))
+    race = ["simulate", "--course", str(course), "--rider", str(fitted), "--power", "400", "--json",
+            "--param", "mass_kg=70"]
+    capsys.readouterr()
+    assert cli(race) == 0
+    out = capsys.readouterr()
+    used = json.loads(out.out)["physics_used"]
+    assert (used["moving_mass_kg"], used["cda_m2"]) == (78.0, 0.22)
+    assert f"{fitted}: raced with no rider card: bike mass 8 kg and CdA 0.22 m² are the realistic profile's" in out.err
+    assert cli([*race, "--param", "bike_mass_kg=7", "--param", "cda_m2=0.2"]) == 0
+    assert "raced with no rider card" not in capsys.readouterr().err

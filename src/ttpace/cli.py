@@ -22,7 +22,7 @@ from pathlib import Path
 
 from . import config as cfgmod
 from .errors import InputError, atomic_output
-from .provenance import all_or_nothing, check_paths, sha256_of
+from .provenance import all_or_nothing, check_paths, find_recorded
 
 log = logging.getLogger("ttpace")
 
@@ -63,16 +63,15 @@ def _recorded_card(args):
     if args.rider_card or not args.rider or not Path(args.rider).is_file():
         return
     fitted = read_fitted(args.rider)
-    places = list(dict.fromkeys(p for p in (fitted.get("card_file"), fitted.get("card_file_resolved")) if p))
-    found = [p for p in places if Path(p).is_file()]
-    if not found:
+    card, same = find_recorded(fitted.get("card_file"), fitted.get("card_file_resolved"), fitted.get("card_sha256"))
+    if card is None:
+        places = [p for p in (fitted.get("card_file"), fitted.get("card_file_resolved")) if p]
         if places:  # warnings are shown only on success: said in the error line, if one comes (main)
             args.recorded_card_missing = (f"the card the fit of {args.rider} recorded is not there: "
-                                          f"{' or '.join(places)}, from {Path.cwd()}")
+                                          f"{' or '.join(dict.fromkeys(places))}, from {Path.cwd()}")
         return
-    same = [p for p in found if sha256_of(p) == fitted.get("card_sha256")]
-    args.rider_card = (same or found)[0]
-    log.warning("no --rider-card given: using the card the fit of %s recorded, %s%s", args.rider, args.rider_card,
+    args.rider_card = card
+    log.warning("no --rider-card given: using the card the fit of %s recorded, %s%s", args.rider, card,
                 "" if same else " (changed since the fit)")
 
 
@@ -162,8 +161,9 @@ def _aero(args):
 
 def _export(args):
     from .export import POWER_RANGE_FRACTION, export_plan
+    from .plans import plan_inputs
 
-    check_paths({"plan": args.plan, "--course": args.course}, {"-o": args.output})
+    check_paths({**plan_inputs("plan", args.plan), "--course": args.course}, {"-o": args.output})
     fraction = POWER_RANGE_FRACTION if args.power_range_fraction is None else args.power_range_fraction
     print(json.dumps(export_plan(args.plan, args.course, args.format, args.output, args.rider_name,
                                  args.course_name, fraction)))
@@ -182,10 +182,10 @@ def _riders_report(args):
 
 
 def _simulate(args):
-    from .plans import simulate_plan
+    from .plans import plan_inputs, simulate_plan
     from .provenance import dumps
 
-    check_paths({**_model_inputs(args), "--plan": args.plan}, {"--trace": args.trace})
+    check_paths({**_model_inputs(args), **plan_inputs("--plan", args.plan)}, {"--trace": args.trace})
     cfg = _config(args)
     out, trace = simulate_plan(args.course, args.rider, args.rider_card, args.segments, _params(args, cfg),
                                args.plan, args.power, trace=bool(args.trace))
@@ -305,10 +305,12 @@ def _convergence(args):
 
 def _race_plan(args):
     from . import plots
+    from .plans import plan_inputs
     from .report import race_plan_figure
 
-    check_paths({"--course": args.course, "--segments": args.segments, "--plan": args.plan, "--study": args.study,
-                 "--rider-card": args.rider_card}, {"-o": Path(args.output).with_suffix(".png")})
+    check_paths({"--course": args.course, "--segments": args.segments, **plan_inputs("--plan", args.plan),
+                 "--study": args.study, "--rider-card": args.rider_card},
+                {"-o": Path(args.output).with_suffix(".png"), "-o (pdf)": Path(args.output).with_suffix(".pdf")})
     fig = race_plan_figure(args.course, args.plan, args.segments, args.study, args.rider_card, args.rider_name,
                            args.course_name, args.weather)
     plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan})
@@ -593,13 +595,13 @@ def build_parser():
 
     rp = sub.add_parser("race-plan", help="one-page race plan (PNG and PDF) for the top tube")
     rp.add_argument("--course", required=True)
-    rp.add_argument("--segments", help="segments CSV: the elevation of each segment's ends in the table "
-                    "(none without it)")
+    rp.add_argument("--segments", help="segments CSV: the elevations of the segments' ends that place the "
+                    "climbs' tops (▲top) in the table (default: read off the course's grid)")
     rp.add_argument("--plan", required=True)
     rp.add_argument("--study", help="study summary.json (range under missed targets)")
     rp.add_argument("--rider-card")
-    rp.add_argument("--rider-name", default="rider", help="rider's name on the page when no --rider-card is given "
-                    "(the card's name otherwise)")
+    rp.add_argument("--rider-name", help="rider's name on the page when no --rider-card is given (default: the "
+                    "name on the card the plan was made with, else the plan's folder RIDER/COURSE/WEATHER.csv)")
     rp.add_argument("--course-name", help="course name on the page (default: the course file's name)")
     rp.add_argument("--weather", help="weather scenario's name on the page (default: the plan file's name, "
                     "WEATHER.csv as the pipeline writes it)")
@@ -705,6 +707,9 @@ def main(argv=None):
         return 2
     except BrokenPipeError:
         return 1
+    except KeyboardInterrupt:  # all_or_nothing has removed what was being written
+        print("ttpace: interrupted; no output written", file=sys.stderr)
+        return 130
     finally:
         log.removeHandler(held)
         log.propagate = propagate

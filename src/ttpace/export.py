@@ -187,17 +187,28 @@ def plan_name(plan_path, course_path, summary: dict, rider_name=None, course_nam
     """"RIDER COURSE": as given, else the plan's rider card name (or its folder RIDER/COURSE/WEATHER.csv)
     and the course file's name."""
     from .course import course_name as name_of_course
+
+    if rider_name is None:
+        rider_name = plan_rider_name(plan_path, summary)
+    return f"{rider_name or 'rider'} {course_name or name_of_course(course_path)}"  # a plan in the cwd: no folder
+
+
+def plan_rider_name(plan_path, summary: dict) -> str | None:
+    """The name on the card the plan was made with, where it still is
+    (:func:`ttpace.provenance.find_recorded`), else the plan's folder RIDER/COURSE/WEATHER.csv
+    (None for a plan with no such folders)."""
     from .plans import plan_place
+    from .provenance import find_recorded
     from .rider import read_card
 
-    path = Path(plan_path)
-    if rider_name is None:
-        card = summary.get("inputs", {}).get("rider_card", {}).get("file")
-        try:
-            rider_name = read_card(card).name if card else plan_place(path)[0]
-        except InputError:  # the card moved since the plan was made: the plan's folder still names the rider
-            rider_name = plan_place(path)[0]
-    return f"{rider_name or 'rider'} {course_name or name_of_course(course_path)}"  # a plan in the cwd: no folder
+    record = summary.get("inputs", {}).get("rider_card", {})
+    card, _ = find_recorded(record.get("file"), record.get("resolved"), record.get("sha256"))
+    try:
+        if card:
+            return read_card(card).name
+    except InputError:  # no longer a card: the plan's folder still names the rider
+        pass
+    return plan_place(Path(plan_path))[0]
 
 
 def head_unit_files(plan_path) -> list[Path]:

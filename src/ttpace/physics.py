@@ -460,8 +460,8 @@ def resolve(p: ModelParams, card=None) -> ResolvedPhysics:
     card_mass = card.mass_kg if card else None
     mass = p.mass_kg if p.mass_kg is not None else card_mass
     if mass is None:
-        raise InputError("--rider-card", "mass_kg", "no rider card given (the rider's mass, bike and CdA are "
-                         "there), and no --param mass_kg")
+        raise InputError("--rider-card", "mass_kg", "no rider card given (it gives the rider's mass, and the "
+                         "bike's mass and the CdA raced), and no --param mass_kg")
     g = p.g_mps2
 
     def pick(value, default):

@@ -182,6 +182,16 @@ def plan_outputs(csv_path) -> dict:
             "-o (its trace)": out.with_suffix(".trace.parquet")}
 
 
+def plan_inputs(option, csv_path) -> dict:
+    """A plan read as an input, with the summary and trace beside it (which the command may read
+    too, so no output may overwrite them), by the option that names it; ``{}`` for no plan."""
+    if not csv_path:
+        return {}
+    plan = Path(csv_path)
+    return {option: plan, f"{option} (its JSON summary)": plan.with_suffix(".json"),
+            f"{option} (its trace)": plan.with_suffix(".trace.parquet")}
+
+
 def write_plan(csv_path, table, trace, summary):
     """The plan's CSV (:data:`PLAN_COLUMNS` of ``table``, a KeyError if one is missing), its
     trace and its JSON summary, each written whole or not at all."""

@@ -32,8 +32,26 @@ def sha256_of(path) -> str:
 
 
 def input_record(named_paths: dict) -> dict:
-    """``{name: {"file": path, "sha256": ...}}`` for the inputs that were given."""
-    return {name: {"file": str(p), "sha256": sha256_of(p)} for name, p in named_paths.items() if p}
+    """``{name: {"file": path, "resolved": absolute path, "sha256": ...}}`` for the inputs that were
+    given: ``file`` as given (relative to the project, in the pipeline), ``resolved`` where it was
+    on this machine, so that a command run from another folder finds it (:func:`find_recorded`)."""
+    return {name: {"file": str(p), "resolved": str(Path(p).resolve()), "sha256": sha256_of(p)}
+            for name, p in named_paths.items() if p}
+
+
+def find_recorded(file, resolved=None, sha256=None) -> tuple[str | None, bool]:
+    """A recorded input where it still is: (path, whether its sha256 is the one recorded).
+
+    Looked for as recorded (``file``, from the folder the command runs in), then where it was
+    (``resolved``); of those that exist, one with the recorded sha256 comes first, else the
+    first that exists (an input may be corrected after it was recorded). (None, False) where
+    neither exists."""
+    places = list(dict.fromkeys(p for p in (file, resolved) if p))
+    found = [p for p in places if Path(p).is_file()]
+    same = [p for p in found if sha256 and sha256_of(p) == sha256]
+    if same:
+        return same[0], True
+    return (found[0], False) if found else (None, False)
 
 
 @contextlib.contextmanager

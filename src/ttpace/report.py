@@ -200,7 +200,7 @@ def index_sections(cfg) -> list[tuple[str, str, str, str]]:
 
 
 def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None, rider_card=None,
-                     rider_name="rider", course_name="", weather_name=""):
+                     rider_name=None, course_name="", weather_name=""):
     """:func:`race_plan_page` from the files of the earlier stages (what ``ttpace race-plan`` draws).
 
     No ``course_name``: the course file's name; no ``weather_name``: the plan's (WEATHER.csv)."""
@@ -209,7 +209,7 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     from .course import course_name as name_of_course
     from .course import read_course, read_segments
     from .errors import InputError
-    from .export import head_unit_files
+    from .export import head_unit_files, plan_rider_name
     from .plans import check_plan_on_course, read_plan
     from .rider import read_card
 
@@ -230,7 +230,10 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
         if studied is not None and not abs(float(studied) - length) <= 1.0:
             raise InputError(study_path, "course.length_m", f"a study of a {float(studied):.0f} m course, but the "
                              f"course {course_path} is {length:.0f} m long: a study of another course")
-    name = read_card(rider_card).name if rider_card else rider_name
+    if rider_card:
+        name = read_card(rider_card).name
+    else:  # the name on the card the plan was made with, else its folder's
+        name = rider_name or plan_rider_name(plan_path, summary) or "rider"
     course_name = course_name or name_of_course(course_path)
     weather_name = weather_name or Path(plan_path).stem
     p = summary["params"]

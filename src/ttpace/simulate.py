@@ -64,6 +64,7 @@ the trace of one strategy is the same kernel with recording switched on.
 from __future__ import annotations
 
 import copy
+import logging
 import math
 from dataclasses import dataclass
 
@@ -78,6 +79,8 @@ from . import (
 from . import physics as ph
 from .course import has_headings
 from .errors import InputError
+
+log = logging.getLogger(__name__)
 
 #: Strategies per block of the kernel: small enough that a block's state stays in cache.
 BLOCK = 256
@@ -926,8 +929,18 @@ def load_model(course_path, rider_path, card_path=None, segments_path=None, para
     seg_path = segments_path or segments_path_for(course_path)
     segments = read_segments(seg_path, course)
     card = read_card(card_path) if card_path else None
-    return RaceModel(course, segments, read_fitted_for(rider_path, card), params or ph.ModelParams(), card,
-                     course_path=course_path)
+    params = params or ph.ModelParams()
+    model = RaceModel(course, segments, read_fitted_for(rider_path, card), params, card, course_path=course_path)
+    if card is None and params.physics != "paper":
+        # The mass came from --param (it is refused otherwise); what else a card would give is a guess.
+        guessed = [f"{what} {value}" for what, value, given in (
+            ("bike mass", f"{model.resolved.moving_mass_kg - params.mass_kg:g} kg", params.bike_mass_kg),
+            ("CdA", f"{model.resolved.cda_m2:g} m²", params.cda_m2)) if given is None]
+        if guessed:
+            log.warning("%s: raced with no rider card: %s are the %s profile's defaults, not this rider's; give "
+                        "--rider-card, or --param bike_mass_kg and cda_m2", rider_path, " and ".join(guessed),
+                        params.physics)
+    return model
 
 
 def summary(model: RaceModel, powers, res: RaceResult, i=0) -> dict:
