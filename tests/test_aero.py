@@ -193,3 +193,28 @@ def test_rolling_resistance_above_road_tyres_is_warned_of(ride_files, shared_dat
     crr = json.loads(captured.out)["crr"]
     assert crr > aero.PLAUSIBLE_ROAD_CRR
     assert f"C_rr {crr:.4f} is above 0.012" in captured.err and "steady riding" in captured.err
+
+
+def test_a_stretch_with_missing_ends_or_an_unmeasured_cda_is_said(ride_files, shared_data, tmp_path, capsys):
+    """A stretch asked for that the ride does not cover (a timer stop at its start, --to-s past
+    the end) is fitted on what is there, and said; a CdA whose standard error is over a quarter
+    of it is said not to be measured (the real ELEMNT ride at 1,000-3,000 s: its readings start
+    at 2,624 s, and the fit gives CdA 1.17 ± 1.54 m²). The simulated ride whole: neither."""
+    ride = ride_files["frame"]
+    paused = write_fit(tmp_path / "paused.fit", ride[(ride["time_s"] < 100) | (ride["time_s"] >= 1000)])
+    end_s = float(ride["time_s"].iloc[-1])
+    assert cli(["aero", str(paused), "--rider-card", str(ride_files["card"]), "--json", "--from-s", "300",
+                "--to-s", f"{end_s + 500:g}"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["segment"] == pytest.approx({"from_s": 1000.0, "to_s": end_s,
+                                                            "distance_m": json.loads(out.out)["segment"]["distance_m"]})
+    assert (f"the stretch asked for is 300-{end_s + 500:g} s, but the ride has readings in it from 1000 to "
+            f"{end_s:g} s only") in out.err
+    assert "is not determined" not in out.err
+    assert cli(["aero", str(ride_files["ride"]), "--rider-card", str(ride_files["card"])]) == 0
+    assert capsys.readouterr().err == ""
+    elemnt = shared_data / "rides" / "2019-02-17-062644-ELEMNT-297E-195-0.fit"
+    assert cli(["aero", str(elemnt), "--rider-card", str(ride_files["card"]), "--from-s", "1000",
+                "--to-s", "3000"]) == 0
+    err = capsys.readouterr().err
+    assert "readings in it from 2624 to 3000 s only" in err and "m² is not determined by this stretch" in err

@@ -190,3 +190,27 @@ def test_race_plan_names_default_from_the_files(tmp_path):
     fig = race_plan_figure(g.course, g.plan)  # no card recorded: the folders RIDER/COURSE/calm.csv name him
     assert fig._suptitle.get_text().startswith(f"{g.plan.parent.parent.name} — road\n")
     plt.close(fig)
+
+
+def test_race_plan_says_where_the_energy_runs_out_near_a_segments_end(tmp_path):
+    """The energy runs out 20 m before the line: the page read "327, 282 from km 10.0" on a
+    10.0 km course (the kilometre to one decimal is the segment's end); it says the metres left."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    from bad_inputs import make_good
+
+    from ttpace.report import race_plan_figure
+
+    g = make_good(tmp_path / "good", cli)
+    plan = pd.read_csv(g.plan)
+    plan["empty_at_m"] = np.nan
+    plan.loc[plan.index[-1], "empty_at_m"] = plan["end_m"].iloc[-1] - 20.0
+    plan.to_csv(g.plan, index=False)
+    summary = json.loads(g.plan.with_suffix(".json").read_text())
+    fig = race_plan_figure(g.course, g.plan)
+    cells = [t.get_text() for ax in fig.axes for table in ax.tables for t in
+             (c.get_text() for c in table.get_celld().values())]
+    held = summary.get("exhausted_power_w", summary.get("cp_w"))
+    assert f"{plan['power_w'].iloc[-1]:.0f}, {held:.0f} for the last 20 m" in cells
+    assert not any("from km" in c for c in cells)
+    plt.close(fig)

@@ -646,6 +646,12 @@ def test_simulate_json_says_the_physics_it_used(tmp_path, capsys):
     used = out["physics_used"]
     assert used["moving_mass_kg"] == 78.0 and used["cda_m2"] == 0.23 and used["inertial_mass_kg"] > 78.0
     assert used["air_density_kgpm3"] is None  # per cell, from altitude and the air
+    # Its mean over the road: the moist-air density at the course's mean elevation, to the
+    # curvature of the exponential over the loop's few tens of metres (under 1e-4).
+    grid = pd.read_parquet(course)
+    at_mean = ph.air_density_kgpm3(grid["elevation_m"].mean(), out["params"]["temperature_c"],
+                                   out["params"]["pressure_hpa"], out["params"]["relative_humidity"])
+    assert used["mean_air_density_kgpm3"] == pytest.approx(float(at_mean), rel=1e-4)
     plan = tmp_path / "plan.csv"
     assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card", str(card),
                 "--level-count", "3", "-o", str(plan)]) == 0
@@ -654,7 +660,7 @@ def test_simulate_json_says_the_physics_it_used(tmp_path, capsys):
     assert cli(base + ["--param", "physics=paper"]) == 0
     paper = json.loads(capsys.readouterr().out)["physics_used"]
     assert (paper["moving_mass_kg"], paper["cda_m2"], paper["crr"], paper["drivetrain_efficiency"],
-            paper["air_density_kgpm3"]) == (70.0, 0.24, 0.0025, 1.0, 1.0)
+            paper["air_density_kgpm3"], paper["mean_air_density_kgpm3"]) == (70.0, 0.24, 0.0025, 1.0, 1.0, 1.0)
 
 
 def test_trace_is_parquet_when_named_so(tmp_path, capsys):

@@ -38,6 +38,13 @@ log = logging.getLogger(__name__)
 #: Highest C_rr taken as a road tyre's on asphalt [-] (road tyres about 0.003-0.008; 0.01
 #: to 0.02 is gravel, as the card's range says): a fit above it is warned of.
 PLAUSIBLE_ROAD_CRR = 0.012
+#: Relative standard error of CdA above which the stretch did not measure it: a CdA 25 % off
+#: moves a time-trial prediction by some 8 % (the time goes about as CdA^(1/3)), more than the
+#: spread of the priors the validation draws it from.
+POORLY_DETERMINED_CDA_FRACTION = 0.25
+#: Readings missing at either end of the stretch asked for, beyond which the stretch fitted is
+#: said (a timer stop, or --to-s past the ride's end) [s].
+STRETCH_SHORTFALL_S = 30.0
 #: Starting values of the fit: a road position and a good tyre.
 _CDA0_M2, _CRR0 = 0.3, 0.005
 
@@ -181,6 +188,18 @@ def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_f
     def stderr(name):
         se = result.params[name].stderr
         return float(se) if se is not None and np.isfinite(se) else None
+
+    asked = (t[0] if from_s is None else from_s, t[-1] if to_s is None else to_s)
+    if t[0] - asked[0] > STRETCH_SHORTFALL_S or asked[1] - t[-1] > STRETCH_SHORTFALL_S:
+        log.warning("%s: the stretch asked for is %g-%g s, but the ride has readings in it from %g to %g s only "
+                    "(a timer stop, or past the ride's end): the fit is of %g-%g s", path, asked[0], asked[1],
+                    t[0], t[-1], t[0], t[-1])
+    cda, cda_se = float(result.params["cda_m2"].value), stderr("cda_m2")
+    if "cda_m2" not in at_bounds and (cda_se is None or cda_se > POORLY_DETERMINED_CDA_FRACTION * cda):
+        log.warning("%s: CdA %.3f m² is not determined by this stretch (standard error %s, over %.0f %% of it): "
+                    "do not copy it into a card; choose a longer stretch of steady riding without braking",
+                    path, cda, "unknown" if cda_se is None else f"{cda_se:.3f} m²",
+                    POORLY_DETERMINED_CDA_FRACTION * 100)
 
     return {
         "cda_m2": float(result.params["cda_m2"].value), "cda_m2_stderr": stderr("cda_m2"),

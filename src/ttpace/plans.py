@@ -100,8 +100,15 @@ def check_reachable(model, levels, where="--levels"):
 def physics_used(model) -> dict:
     """The numbers the race was run with, after the physics profile and the rider card
     (``params`` keeps what was asked: null where the card or the profile decides).
-    ``air_density_kgpm3`` null: per cell from altitude and the race-day air."""
-    return json_safe(asdict(model.resolved))
+    ``air_density_kgpm3`` null: per cell from altitude and the race-day air, whose mean over
+    the road is ``mean_air_density_kgpm3`` [kg/m³]."""
+    from .simulate import C_H, C_K
+
+    used = json_safe(asdict(model.resolved))
+    drag_w = model.cells[:, C_K]  # 0.5 rho CdA of each cell
+    used["mean_air_density_kgpm3"] = float(np.average(drag_w / (0.5 * model.resolved.cda_m2),
+                                                      weights=model.cells[:, C_H]))
+    return used
 
 
 def make_plan(model, opt: OptimizerConfig, inputs: dict):

@@ -140,7 +140,11 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     def power_text(r):
         empty = getattr(r, "empty_at_m", np.nan)
         if np.isfinite(empty) and cp:  # energy runs out inside the segment: the exhausted power from there
-            return f"{r.power_w:.0f}, {cp:.0f} from km {empty / 1000:.1f}"
+            left_m = r.end_m - empty
+            # Near the segment's end a kilometre to one decimal would read as its end ("from km 10.0"
+            # of a segment ending at 10.0): the metres left say it.
+            where = f"for the last {left_m:.0f} m" if left_m < 1000 else f"from km {empty / 1000:.1f}"
+            return f"{r.power_w:.0f}, {cp:.0f} {where}"
         return f"{r.power_w:.0f}"
 
     rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", power_text(r),
