@@ -129,6 +129,37 @@ def _export_plan(d, g, edit):
             str(d / "out" / "plan.fit")], "hand-plan.csv"
 
 
+def _edited_plan(d, g, csv=None, summary=None):
+    """The good plan, its summary and trace copied to ``d/hand/calm.csv``, the table edited by
+    ``csv`` (a DataFrame -> DataFrame) and the summary by ``summary`` (changes a dict in place)."""
+    import pandas as pd
+
+    out = d / "hand" / "calm.csv"
+    out.parent.mkdir()
+    table = pd.read_csv(g.plan)
+    (csv(table) if csv else table).to_csv(out, index=False)
+    data = json.loads(g.plan.with_suffix(".json").read_text())
+    if summary:
+        summary(data)
+    out.with_suffix(".json").write_text(json.dumps(data))
+    out.with_suffix(".trace.parquet").write_bytes(g.plan.with_suffix(".trace.parquet").read_bytes())
+    return out
+
+
+def _no_powers(summary):
+    del summary["power_w"]
+
+
+def _page_of(d, g, **edits):
+    plan = _edited_plan(d, g, **edits)
+    return ["race-plan", "--course", str(g.course), "--plan", str(plan), "-o", str(d / "out" / "page")]
+
+
+def _workout_of(d, g, **edits):
+    plan = _edited_plan(d, g, **edits)
+    return ["export", str(plan), "--course", str(g.course), "--format", "fit-workout", "-o", str(d / "out" / "w.fit")]
+
+
 def _export_fraction(d, g, fraction):
     return (["export", str(g.plan), "--course", str(g.course), "--format", "fit-workout", "-o",
              str(d / "out" / "plan.fit"), "--power-range-fraction", fraction], "--power-range-fraction")
@@ -421,6 +452,23 @@ CASES = {
     "card-missing-mass": lambda d, g: (["simulate", *_model(g)[:4], "--rider-card",
                                         str(_card(d, "name: X\nbike_mass_kg: 8\ncda_m2: 0.22\n")), "--power", "400"],
                                        "card.yaml"),
+    # PyYAML keeps the last of a key given twice: the card raced the second mass, silently.
+    "card-key-twice": lambda d, g: (["simulate", *_model(g)[:4], "--rider-card",
+                                     str(_card(d, CARD_OK + "mass_kg: 90\n")), "--power", "400"],
+                                    "card.yaml: line 5, column 1: not valid YAML (key 'mass_kg' given twice)"),
+    # 5,000 nested brackets: a RecursionError traceback of some 3,000 lines.
+    "card-nested-too-deeply": lambda d, g: (["simulate", *_model(g)[:4], "--rider-card",
+                                             str(_card(d, "[" * 5000 + "]" * 5000)), "--power", "400"],
+                                            "card.yaml: nested too deeply to be a rider card"),
+    "fitted-nested-too-deeply": lambda d, g: ((d / "rider.json").write_text("[" * 100_000 + "]" * 100_000) and [
+        "simulate", "--course", str(g.course), "--rider", str(d / "rider.json"), "--power", "400"],
+        "rider.json: nested too deeply to be a fitted rider"),
+    "settings-nested-too-deeply": lambda d, g: (["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"),
+                                                 "--settings", '{"a": ' * 100_000 + "1" + "}" * 100_000],
+                                                "--settings: nested too deeply"),
+    # A segment number of 1e20 wrapped round to -2**63 in the plan written; 0 and -1 went through.
+    "segments-id-huge": lambda d, g: _segments_file(d, g, lambda s: s.assign(segment_id=s["segment_id"] * 1e20)),
+    "segments-id-zero": lambda d, g: _segments_file(d, g, lambda s: s.assign(segment_id=s["segment_id"] - 1)),
     # ---- fitted riders and fits
     "fitted-cp-zero": lambda d, g: (["simulate", "--course", str(g.course), "--rider", str(_fitted(d, g, cp_w=0)),
                                      "--rider-card", str(g.card), "--power", "400"], "rider.json"),
@@ -465,6 +513,36 @@ CASES = {
     "plot-plan-vs-curve-plan-for-another-course": lambda d, g: (
         ["plot-plan-vs-curve", "--course", str(_odd_course(d)[0]), "--rider", str(g.rider), "--plans", str(g.plan),
          "--name", "x", "--figure", str(d / "out" / "f")], f"{g.plan}: column end_m: the plan ends at"),
+    # Plans edited by hand, with their summary beside them: a row missing or repeated made a
+    # workout of another length and a page listing a segment twice; falling splits a FIT course
+    # going back in time; a summary edited by hand a traceback on the page; a plan edited
+    # since its summary a page quoting the old plan's time and checks.
+    # (The rows checked with no powers in the summary, as a summary written before they were
+    # recorded: with them, the summary's count refuses the plan first, the next case.)
+    "race-plan-plan-row-missing": lambda d, g: (_page_of(d, g, csv=lambda t: t.iloc[1:], summary=_no_powers),
+                                                "row 2, column start_m"),
+    "race-plan-plan-row-missing-summary-counts": lambda d, g: (_page_of(d, g, csv=lambda t: t.iloc[1:]),
+                                                               "power_w: 2 powers for the plan's 1 rows"),
+    "export-plan-row-missing": lambda d, g: (_workout_of(d, g, csv=lambda t: t.iloc[1:], summary=_no_powers),
+                                             "row 2, column start_m"),
+    "export-plan-row-twice": lambda d, g: (_workout_of(d, g, csv=lambda t: t.iloc[[0, 1, 1, *range(2, len(t))]],
+                                                       summary=_no_powers), "row 4, column start_m"),
+    "race-plan-plan-rows-overlap": lambda d, g: (_page_of(d, g, csv=lambda t: t.assign(
+        start_m=t["start_m"] - np.where(np.arange(len(t)) == 1, 100.0, 0.0))), "row 3, column start_m"),
+    "export-plan-splits-falling": lambda d, g: (_workout_of(d, g, csv=lambda t: t.assign(
+        split_time_s=t["split_time_s"].iloc[::-1].to_numpy())), "column split_time_s"),
+    "race-plan-summary-finish-text": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
+        finish_time_s="soon")), "calm.json: finish_time_s: must be a number"),
+    "race-plan-summary-finish-nan": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
+        finish_time_s=float("nan"))), "calm.json: finish_time_s: must be a number"),
+    "race-plan-summary-hardest-list": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
+        hardest_effort=[1, 2])), "calm.json: hardest_effort: must be an object"),
+    "export-summary-exhausted-negative": lambda d, g: (_workout_of(d, g, summary=lambda j: j.update(
+        exhausted_power_w=-50)), "calm.json: exhausted_power_w: must be a number from 0"),
+    "race-plan-plan-edited-since-summary": lambda d, g: (_page_of(d, g, csv=lambda t: t.assign(power_w=300.0)),
+                                                         "calm.json: power_w: the plan was edited since"),
+    "export-plan-edited-since-summary": lambda d, g: (_workout_of(d, g, csv=lambda t: t.assign(power_w=300.0)),
+                                                      "calm.json: power_w: the plan was edited since"),
     # A study of a 2,995 m course beside a plan of the 3,000 m one: the page would give the
     # study's range beside the plan's time.
     "race-plan-study-of-another-course": lambda d, g: (

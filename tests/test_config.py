@@ -88,6 +88,16 @@ def test_options_win_over_settings_and_settings_over_defaults(tmp_path):
     (lambda c: c["studies"]["missed_targets"].update(stretch_m=[8000, 1000]), "stretch_m"),
     (lambda c: c["model"]["overrides"].update(mas_kg=70), "mas_kg"),
     (lambda c: c["model"]["overrides"].update(mass_kg=-70), "mass_kg"),
+    # Booleans and quoted numbers were taken as numbers (true gridded at 1 m, "5" at 5 m).
+    (lambda c: c["course"].update(grid_step_m=True), "course.grid_step_m"),
+    (lambda c: c["course"].update(grid_step_m="5"), "course.grid_step_m"),
+    (lambda c: c["optimizer"].update(seed=True), "optimizer.seed"),
+    # A scenario's name is a file name: "a/b" planned into a folder a/, "" a hidden ".csv".
+    (lambda c: c["weather"].update({"a/b": {}}), "'a/b' cannot name a weather scenario"),
+    (lambda c: c["weather"].update({"": {}}), "'' cannot name a weather scenario"),
+    # The race-plan weather not run: a missing input in the middle of Snakemake's DAG, before.
+    (lambda c: c.update(weathers=["rain"]), "not among the weathers run"),
+    (lambda c: c.update(tracks_dirs=[]), "tracks_dirs"),
 ])
 def test_bad_config_is_one_line_naming_the_key(change, named):
     cfg = shipped()

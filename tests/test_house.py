@@ -268,6 +268,26 @@ def test_snakemake_dry_run_refuses_an_empty_folder_in_one_line(key, problem, tmp
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.parametrize("change, named", [
+    ("studies={convergence: {rider: nobody}}", "studies.convergence.rider: 'nobody' is not a rider"),
+    ("studies={convergence: {course: nowhere, fallback_course: nowhere-either}}", "studies.convergence: neither"),
+    ("validation={race_days: nope.yaml}", "validation.race_days: nope.yaml: no such file"),
+    ("validation={priors: nope.yaml}", "validation.priors: nope.yaml: no such file"),
+])
+def test_snakemake_dry_run_refuses_a_config_slip_in_one_line(change, named):
+    """A convergence rider or course that exists nowhere made the study vanish without a word;
+    a missing race-days file was a six-line InputError in common.smk, a missing priors file
+    Snakemake's 26-line MissingInputException. Each is one line now."""
+    snakemake = Path(sys.executable).parent / "snakemake"
+    proc = subprocess.run([str(snakemake), "-n", "-q", "--directory", str(REPO), "--snakefile",
+                           str(REPO / "Snakefile"), "--config", change],
+                          capture_output=True, text=True, env={**os.environ, "TTPACE_SHARED_DATA": "/nonexistent"})
+    assert proc.returncode != 0
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("ttpace: error:")]
+    assert len(errors) == 1 and named in errors[0], proc.stderr
+    assert "Traceback" not in proc.stderr and "Exception" not in proc.stderr
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder anyway")
 def test_read_only_folder_is_refused_before_any_work(tmp_path, capsys):
     ro = tmp_path / "ro"

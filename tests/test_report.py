@@ -155,7 +155,9 @@ def test_race_plan_power_axis_spans_a_tenth_of_the_mean_either_side(tmp_path):
                          ("varied", np.linspace(250.0, 600.0, len(plan)))):
         path = tmp_path / f"{name}.csv"
         plan.assign(power_w=powers).to_csv(path, index=False)
-        (tmp_path / f"{name}.json").write_text(g.plan.with_suffix(".json").read_text())
+        summary = json.loads(g.plan.with_suffix(".json").read_text())
+        summary["power_w"] = powers.tolist()  # the summary of these powers (another plan's is refused)
+        (tmp_path / f"{name}.json").write_text(json.dumps(summary))
         fig = race_plan_figure(g.course, path, rider_name="X", course_name="road", weather_name="calm")
         (axis,) = [a for a in fig.axes if a.get_ylabel() == "power [W]"]
         lo, hi = axis.get_ylim()

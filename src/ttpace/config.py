@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -42,8 +43,12 @@ MAX_SEGMENTS = 1000
 RANDOM_WIND_MAX_SPEED_MPS = 10.0
 
 
+#: What a weather scenario may be named (it is a file name of the plans).
+WEATHER_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True, strict=True)
 
 
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -232,8 +237,8 @@ class ValidationConfig(_Section):
 class Config(_Section):
     """ttpace pipeline configuration (config.yaml). Unknown keys are errors."""
 
-    tracks_dirs: list[str] = Field(["data/tracks"], description="Folders searched for courses, NAME.gpx or "
-                                   "NAME.profile.csv (distance_m, elevation_m).")
+    tracks_dirs: list[str] = Field(["data/tracks"], min_length=1, description="Folders searched for courses, "
+                                   "NAME.gpx or NAME.profile.csv (distance_m, elevation_m).")
     riders_dir: str = Field("data/riders", description="Folder of rider cards NAME.yaml with their power curves "
                             "NAME.mmp.csv.")
     courses: list[str] = Field([], description="Course names to run; empty runs every course found.")
@@ -261,6 +266,15 @@ class Config(_Section):
         if self.report.race_plan_weather not in self.weather:
             raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not a weather "
                              f"scenario (known: {', '.join(self.weather)})")
+        if self.weathers and self.report.race_plan_weather not in self.weathers:
+            raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not among the weathers "
+                             f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page")
+        # A scenario's name is a file name (results/plans/RIDER/COURSE/WEATHER.csv): "a/b" made a
+        # folder, "" a hidden ".csv".
+        bad = [w for w in self.weather if not WEATHER_NAME.fullmatch(w)]
+        if bad:
+            raise ValueError(f"weather: {bad[0]!r} cannot name a weather scenario: its name is a file name, so "
+                             "letters, digits, '-', '_' and '.', not starting with '.' or '-'")
         return self
 
 
@@ -291,6 +305,23 @@ def load(data: dict | None, source="config") -> Config:
         raise InputError(source, loc, msg) from None
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """The safe loader, refusing a key given twice in one mapping (PyYAML keeps the last one
+    silently: a card with ``mass_kg`` twice raced the second)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, (str, int, float, bool)):
+                continue  # the base class says what is wrong with a key that is a list or a mapping
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} given twice",
+                                                        key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path, what="YAML file"):
     """A small YAML file: errors (and YAML alias bombs) as one line naming the file and place."""
     path = Path(path)
@@ -311,7 +342,9 @@ def read_yaml(path, what="YAML file"):
         for event in yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
                 raise InputError(path, f"line {event.start_mark.line + 1}", "YAML aliases (*name) are not accepted")
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except RecursionError:  # thousands of nested [ or {: no card or config is built so
+        raise InputError(path, "", f"nested too deeply to be a {what}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         place = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -333,6 +366,8 @@ def read_settings(value) -> tuple[dict, str]:
             data = json.loads(value)
         except json.JSONDecodeError as exc:
             raise InputError("--settings", f"column {exc.colno}", f"not valid JSON ({exc.msg})") from None
+        except RecursionError:
+            raise InputError("--settings", "", "nested too deeply to be a config") from None
         return data, "--settings"
     data = read_yaml(value, "config")
     return ({} if data is None else data), value

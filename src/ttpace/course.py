@@ -395,6 +395,10 @@ def segment_table(course: pd.DataFrame, settings: CourseSettings) -> pd.DataFram
     })[SEGMENT_COLUMNS]
 
 
+#: Largest segment number a segments file may give (a plan's segment_id names it).
+MAX_SEGMENT_ID = 1_000_000_000
+
+
 def read_segments(path, course: pd.DataFrame | None = None) -> pd.DataFrame:
     """Read a (possibly hand-edited) segments CSV; checks it tiles the course (see :func:`check_segments`)."""
     path = Path(path)
@@ -418,10 +422,12 @@ def check_segments(df: pd.DataFrame, path, course: pd.DataFrame | None = None) -
             raise InputError(path, "header", f"missing column {col} (segments have start_m, end_m)")
         raw = df[col].astype(str).str.strip()
         num = pd.to_numeric(raw, errors="coerce").to_numpy(float)
-        bad = ~np.isfinite(num) | ((col == "segment_id") & (num != np.round(num)))
+        # A segment number is a positive whole number a plan can name (1e20 wrapped round to -2**63).
+        numbered = (num == np.round(num)) & (num >= 1) & (num <= MAX_SEGMENT_ID)
+        bad = ~np.isfinite(num) | ((col == "segment_id") & ~numbered)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            what = "a whole number" if col == "segment_id" else "a finite number"
+            what = f"a whole number from 1 to {MAX_SEGMENT_ID:,}" if col == "segment_id" else "a finite number"
             raise InputError(path, f"row {i + 2}, column {col}", f"must be {what}, got {raw.iloc[i]!r}")
         df[col] = num.astype(int) if col == "segment_id" else num
     s, e = df["start_m"].to_numpy(float), df["end_m"].to_numpy(float)

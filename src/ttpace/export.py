@@ -56,7 +56,7 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
     ``ttpace optimize`` writes, or the same columns by hand) and its JSON summary, ``{}`` if
     none is beside it. Powers within :func:`ttpace.plans.plan_power_w`'s range, times and
     positions not negative, every segment ending after it starts."""
-    from .plans import plan_numbers, plan_power_w, read_plan_csv, read_plan_summary, shown
+    from .plans import check_plan_summary, plan_numbers, plan_power_w, read_plan_csv, read_plan_summary, shown
 
     path = Path(path)
     plan = plan_numbers(read_plan_csv(path), PLAN_COLUMNS, path)
@@ -68,7 +68,9 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
     if not (plan["end_m"] > plan["start_m"]).all():
         i = int(np.flatnonzero(~(plan["end_m"] > plan["start_m"]))[0])
         raise InputError(path, f"row {i + 2}", "a segment must end after it starts")
-    return plan, read_plan_summary(path, required=False)
+    summary = read_plan_summary(path, required=False)
+    check_plan_summary(summary, path.with_suffix(".json"), plan)
+    return plan, summary
 
 
 def power_range_w(power_w, fraction=POWER_RANGE_FRACTION):

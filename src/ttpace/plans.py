@@ -129,6 +129,7 @@ def make_plan(model, opt: OptimizerConfig, inputs: dict):
         "physics_used": physics_used(model),
         "inputs": input_record(inputs), "min_energy": float(table["energy_end"].min()), "cp_w": model.cp_w,
     }
+    summary["power_w"] = [float(x) for x in table["power_w"]]  # what the CSV says: an edit of it is seen
     summary["time_lost_in_corners_s"] = time_lost_in_corners_s(model, plan)
     summary["coasting_m"] = float(table["coasting_m"].sum())
     summary["power_cv_excluding_start"] = power_variation(table)
@@ -232,12 +233,14 @@ def shown(value) -> str:
 
 
 def _numbers(plan, col, path, integer=False):
+    from .course import MAX_SEGMENT_ID
+
     text = plan[col]
     num = pd.to_numeric(text.str.strip() if text.dtype == object else text, errors="coerce").to_numpy(float)
-    bad = ~np.isfinite(num) | (integer & (num != np.round(num)))
+    bad = ~np.isfinite(num) | (integer & ((num != np.round(num)) | (num < 1) | (num > MAX_SEGMENT_ID)))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        what = "a whole number" if integer else "a finite number"
+        what = f"a whole number from 1 to {MAX_SEGMENT_ID:,}" if integer else "a finite number"
         raise InputError(path, f"row {i + 2}, column {col}", f"must be {what}, got {shown(plan[col].iloc[i])}")
     return num
 
@@ -366,8 +369,11 @@ def read_plan_summary(path, required=True) -> dict:
                          "has NAME.csv and NAME.json)") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(summary_path, "", f"not a plan summary ({exc})") from None
+    except RecursionError:
+        raise InputError(summary_path, "", "nested too deeply to be a plan summary") from None
     if not isinstance(summary, dict):
         raise InputError(summary_path, "", "not a plan summary (a JSON object)")
+    check_plan_summary(summary, summary_path)
     return summary
 
 
@@ -410,19 +416,88 @@ def read_plan(path):
         raise InputError(summary_path, "params", f"not the parameters of this ttpace ({exc})") from None
     ph.check(params, str(summary_path))
     numeric = plan_numbers(table, ("segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"), path)
+    check_plan_summary(summary, summary_path, numeric)
     return numeric, summary, params
 
 
 def check_plan_on_course(plan: pd.DataFrame, plan_path, course: pd.DataFrame, course_path):
-    """Refuse a plan made for another course: its last row must end where the course does.
+    """Refuse a plan that does not ride this course from start to finish once, in order.
 
-    To a metre: a plan's segments end on the course's grid, whose last point is the
-    course's length (a plan by hand may round it)."""
+    Its rows must follow each other along the road (each starts where the one before ends,
+    the first at 0: a row missing, repeated or out of order would make a workout of another
+    length), each segment once, its split times rising, and its last row must end where the
+    course does (else it is a plan for another course). To a metre: a plan's segments end
+    on the course's grid, whose last point is the course's length (a plan by hand may round it)."""
+    start, end = plan["start_m"].to_numpy(float), plan["end_m"].to_numpy(float)
+    follows = np.abs(start - np.concatenate([[0.0], end[:-1]])) <= 1.0
+    if not follows.all():
+        i = int(np.flatnonzero(~follows)[0])
+        before = f"the row before ends at {end[i - 1]:.0f} m" if i else "the course starts at 0 m"
+        raise InputError(plan_path, f"row {i + 2}, column start_m", f"starts at {start[i]:.0f} m, but {before}: "
+                         "the rows must follow each other along the course (a row missing, repeated or out of order?)")
+    if "segment_id" in plan.columns:
+        dup = plan["segment_id"].duplicated().to_numpy()
+        if dup.any():
+            i = int(np.flatnonzero(dup)[0])
+            raise InputError(plan_path, f"row {i + 2}, column segment_id", f"segment {plan['segment_id'].iloc[i]:g} "
+                             "is given twice")
+    if "split_time_s" in plan.columns:
+        split = plan["split_time_s"].to_numpy(float)
+        rising = split > np.concatenate([[0.0], split[:-1]])
+        if not rising.all():
+            i = int(np.flatnonzero(~rising)[0])
+            raise InputError(plan_path, f"row {i + 2}, column split_time_s", f"{split[i]:g} s is not after "
+                             + (f"the row before's {split[i - 1]:g} s" if i else "the start")
+                             + ": split times rise along the course")
     length = float(course["distance_m"].iloc[-1])
-    end = float(plan["end_m"].iloc[-1])
-    if not abs(end - length) <= 1.0:
-        raise InputError(plan_path, "column end_m", f"the plan ends at {end:.0f} m but the course {course_path} is "
-                         f"{length:.0f} m long: a plan for another course")
+    if not abs(end[-1] - length) <= 1.0:
+        raise InputError(plan_path, "column end_m", f"the plan ends at {end[-1]:.0f} m but the course {course_path} "
+                         f"is {length:.0f} m long: a plan for another course")
+
+
+#: The summary's numbers a page or a head-unit file quotes: (lowest, highest, may be null).
+SUMMARY_NUMBERS = {
+    "finish_time_s": (0.0, np.inf, True), "cp_w": (0.0, MAX_PLAN_POWER_W, False),
+    "exhausted_power_w": (0.0, MAX_PLAN_POWER_W, False), "min_energy": (0.0, 1.0, False),
+    "time_lost_in_corners_s": (-np.inf, np.inf, True), "coasting_m": (0.0, np.inf, True),
+    "saved_vs_even_s": (-np.inf, np.inf, True), "saved_vs_gradient_rule_s": (-np.inf, np.inf, True),
+}
+HARDEST_EFFORT_KEYS = ("duration_s", "plan_w", "curve_w", "ratio")
+
+
+def check_plan_summary(summary: dict, summary_path, plan: pd.DataFrame | None = None):
+    """Refuse a plan summary whose quoted numbers are not numbers (a JSON edited by hand), or
+    that was written for other powers than the plan's (the CSV edited since, so that its
+    predicted time and checks are another plan's). Summaries without ``power_w`` (written
+    before it was recorded) are not compared."""
+    for key, (lo, hi, nullable) in SUMMARY_NUMBERS.items():
+        if key not in summary or (summary[key] is None and nullable):
+            continue
+        v = summary[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+            raise InputError(summary_path, key, f"must be a number from {lo:g} to {hi:g}"
+                             + (" or null" if nullable else "") + f", got {v!r}")
+    hardest = summary.get("hardest_effort")
+    if hardest is not None:
+        if not isinstance(hardest, dict) or not all(
+                isinstance(hardest.get(k), (int, float)) and not isinstance(hardest.get(k), bool)
+                and np.isfinite(hardest[k]) and hardest[k] >= 0 for k in HARDEST_EFFORT_KEYS):
+            raise InputError(summary_path, "hardest_effort", f"must be an object of {', '.join(HARDEST_EFFORT_KEYS)} "
+                             f"(numbers, not negative), got {hardest!r}")
+    recorded = summary.get("power_w")
+    if plan is None or recorded is None:
+        return
+    if not isinstance(recorded, list) or len(recorded) != len(plan):
+        raise InputError(summary_path, "power_w", f"{len(recorded) if isinstance(recorded, list) else 'no'} powers "
+                         f"for the plan's {len(plan)} rows: the summary of another plan")
+    planned = plan["power_w"].to_numpy(float)
+    with np.errstate(invalid="ignore"):
+        off = ~(np.abs(np.asarray(recorded, float) - planned) <= 1e-6 * np.maximum(planned, 1.0))
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        raise InputError(summary_path, "power_w", f"the plan was edited since this summary was written (row {i + 2}: "
+                         f"{planned[i]:g} W in the plan, {recorded[i]!r} W here), so its time and checks are another "
+                         "plan's: optimise again, or remove the JSON to use the plan as one made by hand")
 
 
 # ---------------------------------------------------------------------- laps

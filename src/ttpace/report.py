@@ -227,7 +227,7 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     if study_path:
         try:
             study = json.loads(Path(study_path).read_text())
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, RecursionError) as exc:
             raise InputError(study_path, "", f"not a study summary ({exc})") from None
         studied = (study.get("course") or {}).get("length_m") if isinstance(study, dict) else None
         length = float(course["distance_m"].iloc[-1])

@@ -328,6 +328,8 @@ def read_fitted(path) -> dict:
         raise InputError(path, "", "is a folder, not a fitted rider") from None
     except UnicodeDecodeError:
         raise InputError(path, "", "not UTF-8 text; a fitted rider is JSON") from None
+    except RecursionError:
+        raise InputError(path, "", "nested too deeply to be a fitted rider") from None
     except json.JSONDecodeError as exc:
         raise InputError(path, f"line {exc.lineno}", f"not valid JSON ({exc.msg}); a fitted rider is the JSON "
                          "`ttpace fit` writes (the rider card YAML goes to --rider-card)") from None

@@ -299,7 +299,7 @@ def read_summaries(paths) -> dict:
         key = plan_place(f)[:2]
         try:
             merged.setdefault(key, {}).update(json.loads(Path(f).read_text()))
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, RecursionError) as exc:
             raise InputError(f, "", f"not a study summary ({exc})") from None
     return merged
 

@@ -53,13 +53,13 @@ def _select(found, wanted, what):
 
 
 try:
-    COURSE_FILES = _select(
-        discover_courses(config["tracks_dirs"]), config["courses"], "courses"
-    )
+    _found_courses = discover_courses(config["tracks_dirs"])
 except InputError as exc:
     sys.exit(f"ttpace: error: {exc}")
+COURSE_FILES = _select(_found_courses, config["courses"], "courses")
 COURSES = list(COURSE_FILES)
-RIDER_CARDS = _select(discover_riders(config["riders_dir"]), config["riders"], "riders")
+_found_riders = discover_riders(config["riders_dir"])
+RIDER_CARDS = _select(_found_riders, config["riders"], "riders")
 RIDERS = list(RIDER_CARDS)
 # Nothing to plan: said in one line here, not as a traceback from the first rule that
 # looks for a card or a course.
@@ -78,6 +78,22 @@ SHARED_DATA = os.environ.get("TTPACE_SHARED_DATA") or config["shared_data"]
 
 _conv = config["studies"]["convergence"]
 _shared_courses = discover_courses([os.path.join(SHARED_DATA, "courses")])
+# A rider or course of the convergence study that exists nowhere is a slip of the config
+# (the study would vanish without a word); one left out by `riders:` or `courses:` is not.
+if _conv["rider"] not in _found_riders:
+    sys.exit(
+        f"ttpace: error: config: studies.convergence.rider: {_conv['rider']!r} is not a"
+        f" rider of {config['riders_dir']} (known: {', '.join(_found_riders)})"
+    )
+if not (
+    {_conv["course"], _conv["fallback_course"]} & set(_found_courses)
+    or _conv["course"] in _shared_courses
+):
+    sys.exit(
+        f"ttpace: error: config: studies.convergence: neither course {_conv['course']!r}"
+        f" nor fallback_course {_conv['fallback_course']!r} is a course of"
+        f" {', '.join(config['tracks_dirs'])} or of {SHARED_DATA}/courses"
+    )
 if _conv["course"] in COURSE_FILES:
     CONVERGENCE_COURSE = _conv["course"]
 elif _conv["course"] in _shared_courses:
@@ -90,7 +106,17 @@ CONVERGENCE_RIDER = _conv["rider"]
 
 # The real courses of the validation races, likewise gridded when the reference data is
 # there, so that `snakemake -c2` on the shipped config validates against the real races.
-for _day in read_race_days(config["validation"]["race_days"]).values():
+for _key in ("race_days", "priors"):  # read by the validation and the assumptions table
+    if not os.path.isfile(config["validation"][_key]):
+        sys.exit(
+            f"ttpace: error: config: validation.{_key}: {config['validation'][_key]}:"
+            " no such file"
+        )
+try:
+    _race_days = read_race_days(config["validation"]["race_days"])
+except InputError as exc:
+    sys.exit(f"ttpace: error: {exc}")
+for _day in _race_days.values():
     if _day.course not in COURSE_FILES and _day.course in _shared_courses:
         COURSE_FILES[_day.course] = _shared_courses[_day.course]
 

@@ -435,6 +435,7 @@ properties:
     description: Folders searched for courses, NAME.gpx or NAME.profile.csv (distance_m, elevation_m).
     items:
       type: string
+    minItems: 1
     title: Tracks Dirs
     type: array
   riders_dir:
