@@ -213,6 +213,18 @@ def _unwritable(d: Path) -> Path:
     return Path("/proc/ttpace-no-such-folder")
 
 
+def _with_ele(d, g, value):
+    """The good track with the sixth point's elevation written as ``value``."""
+    import re
+
+    text = g.gpx.read_text()
+    marks = [m.start() for m in re.finditer("<ele>", text)]
+    end = text.index("</ele>", marks[5])
+    p = d / "ele.gpx"
+    p.write_text(text[:marks[5]] + f"<ele>{value}" + text[end:])
+    return p
+
+
 def _course_cmd(d, track, *extra):
     return ["course", str(track), "-o", str(d / "out" / "c.parquet"), "--figures", str(d / "out"), *extra]
 
@@ -492,6 +504,26 @@ CASES = {
     "fit-curve-header-only": lambda d, g: ((d / "empty.mmp.csv").write_text("duration_s,power_w,source\n") and
                                            ["fit", str(d / "empty.mmp.csv"), "-o", str(d / "out" / "r.json")],
                                            "empty.mmp.csv"),
+    # A row of 1e9 s (31 years) was fitted, bending the curve's long end (A = 4.2 W) to it.
+    "fit-curve-a-year-long": lambda d, g: ((d / "long.mmp.csv").write_text(
+        "duration_s,power_w\n5,1200\n60,700\n300,500\n1200,440\n1000000000,200\n") and
+        ["fit", str(d / "long.mmp.csv"), "-o", str(d / "out" / "r.json")], "row 6, column duration_s"),
+    # Power rising with duration: "Pmax <= CP" said nothing of why.
+    "fit-curve-rising": lambda d, g: ((d / "rising.mmp.csv").write_text(
+        "duration_s,power_w\n5,300\n60,350\n300,400\n1200,450\n3600,500\n") and
+        ["fit", str(d / "rising.mmp.csv"), "-o", str(d / "out" / "r.json")], "the envelope raised 4 of its 5"),
+    # The card's fault, named as the card's (it named the curve).
+    "fit-card-fixes-pmax-below-cp": lambda d, g: (["fit", str(GANNA_MMP), "--card", str(_card(
+        d, CARD_OK + "fit: {fixed: {cp_w: 400, pmax_w: 300}}\n")), "-o", str(d / "out" / "r.json")],
+        "card.yaml: key 'fit.fixed.pmax_w': must exceed fit.fixed.cp_w"),
+    # "name:" left empty named the rider "None" on the page and the head unit.
+    "card-name-empty": lambda d, g: (["simulate", *_model(g)[:4], "--rider-card", str(_card(
+        d, CARD_OK.replace("name: X", "name:"))), "--power", "400"], "card.yaml: key 'name': is empty"),
+    # <ele>nan</ele> was "no elevation (... lack <ele>)", though the element is there.
+    "course-ele-nan": lambda d, g: (_course_cmd(d, _with_ele(d, g, "nan")), "track point 6: <ele> is nan"),
+    "course-ele-inf": lambda d, g: (_course_cmd(d, _with_ele(d, g, "inf")), "track point 6: <ele> is inf"),
+    "laps-start-nan": lambda d, g: (["laps", "--course", str(g.course), "--plans", str(g.plan), "--lap-starts",
+                                     "0,nan", "--table", str(d / "out" / "laps")], "--lap-starts"),
     # ---- studies
     "study-stretch-reversed-in-settings-beside-missed": lambda d, g: (
         (d / "cfg.yaml").write_text("studies:\n  missed_targets:\n    stretch_m: [8000, 1000]\n") and

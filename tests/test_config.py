@@ -98,6 +98,8 @@ def test_options_win_over_settings_and_settings_over_defaults(tmp_path):
     # The race-plan weather not run: a missing input in the middle of Snakemake's DAG, before.
     (lambda c: c.update(weathers=["rain"]), "not among the weathers run"),
     (lambda c: c.update(tracks_dirs=[]), "tracks_dirs"),
+    # An override is text, true/false or a number: "got nan" was "Input should be a valid string".
+    (lambda c: c["model"]["overrides"].update(cda_m2=float("nan")), "cda_m2: Input should be a finite number"),
 ])
 def test_bad_config_is_one_line_naming_the_key(change, named):
     cfg = shipped()

@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import enu_to_latlon, write_gpx
+from conftest import REPO, enu_to_latlon, write_gpx
 
 from ttpace import course as C
 from ttpace.cli import main as cli
@@ -184,3 +184,52 @@ def test_gap_and_spike_warn_with_location(tmp_path, caplog):
     assert "point 100 to 101 (km 0.99)" in text and "gap of 3010 m" in text
     assert "point 31 (km 0.30)" in text and "+30.0 m" in text
     assert len(caplog.records) == len(meta["warnings"]) == 3  # the spike's rise and fall, and the gap
+
+
+def test_a_utf16_gpx_is_read_as_its_utf8_twin(tmp_path):
+    """GPX in UTF-16 with its byte-order mark (valid XML, as some Windows tools write it) was
+    refused as "not a readable GPX file": the same course as the UTF-8 file, to the bit."""
+    from bad_inputs import straight_gpx
+
+    utf8 = straight_gpx(tmp_path / "road.gpx")
+    text = utf8.read_text().replace('<?xml version="1.0"?>', '<?xml version="1.0" encoding="UTF-16"?>')
+    utf16 = tmp_path / "road16.gpx"
+    utf16.write_bytes(text.encode("utf-16"))  # with the byte-order mark
+    assert utf16.read_bytes()[:2] in (b"\xff\xfe", b"\xfe\xff")
+    a, _, _ = C.build_course(utf8)
+    b, _, _ = C.build_course(utf16)
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_an_exact_out_and_back_turns_round_at_the_u_turn_radius(tmp_path):
+    """An out-and-back course drawn in a route planner (out to one point, back the same way):
+    the circle fitted at the turn is a straight line, so the turn had an infinite radius and
+    was raced at full speed. The grid point of the turn gets U_TURN_RADIUS_M, no other point a
+    finite radius, and a race slows there to the corner limit of that radius."""
+    from bad_inputs import write_gpx
+
+    from ttpace import physics as ph
+    from ttpace.rider import read_card
+    from ttpace.simulate import RaceModel
+
+    s = np.concatenate([np.arange(0.0, 3000.1, 25.0), np.arange(2975.0, -0.1, -25.0)])
+    lat = 45.0 + np.degrees(s / 6_371_008.8)
+    gpx = write_gpx(tmp_path / "oab.gpx", lat, np.full(s.size, 7.0), np.full(s.size, 100.0))
+    course, segments, _ = C.build_course(gpx)
+    finite = np.isfinite(course["radius_m"].to_numpy())
+    turn_m = course["distance_m"].to_numpy()[finite]
+    assert turn_m.size == 1 and abs(turn_m[0] - 3000.0) <= 10.0  # the grid point at the turn
+    assert course["radius_m"].to_numpy()[finite][0] == C.U_TURN_RADIUS_M
+    rider = {"cp_w": 400.0, "w_prime_j": 20000.0, "pmax_w": 1200.0, "a_w": 20.0}
+    card = read_card(REPO / "data" / "riders" / "ganna.yaml")
+    model = RaceModel(course, segments, rider, ph.ModelParams(), card)
+    trace = model.trace(np.full(model.n_segments, 350.0))
+    cap_mps = ph.cornering_speed_cap_mps(C.U_TURN_RADIUS_M, model.resolved.cornering_mu)
+    at_turn = np.abs(trace["distance_m"].to_numpy() - turn_m[0]) < 1e-6
+    assert trace["speed_mps"].to_numpy()[at_turn][0] <= cap_mps + 1e-9
+    assert trace["speed_mps"].max() > 2.5 * cap_mps  # full speed elsewhere (13.6 m/s): the limit is the turn's
+    # Back and forth within metres (Tokyo 2020's lap line: 19 m back, then on) is a GPS glitch, no turn.
+    glitch = np.concatenate([np.arange(0.0, 1000.1, 25.0), [981.0], np.arange(1025.0, 3000.1, 25.0)])
+    gpx = write_gpx(tmp_path / "glitch.gpx", 45.0 + np.degrees(glitch / 6_371_008.8), np.full(glitch.size, 7.0),
+                    np.full(glitch.size, 100.0))
+    assert not (C.build_course(gpx)[0]["radius_m"] == C.U_TURN_RADIUS_M).any()

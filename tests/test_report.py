@@ -138,6 +138,13 @@ def test_times_in_words_round_before_they_split():
     assert plan_check_lines(summary)[1] == "saves 0.2 s on even pacing, 12 s on a gradient rule"
     summary.update(saved_vs_even_s=-0.04, saved_vs_gradient_rule_s=-0.4)  # no "-0.0"
     assert plan_check_lines(summary)[1] == "saves 0.0 s on even pacing, -0.4 s on a gradient rule"
+    # A course given as an elevation profile has no corners raced: not "corners cost 0 s".
+    summary["time_lost_in_corners_s"] = 0.0
+    assert plan_check_lines(summary)[-1] == "corners cost 0 s (braking in and out)"
+    assert plan_check_lines(summary, has_map=False)[-1] == "corners not raced (an elevation profile has no map)"
+    # A rule the rider could not last with (no time: null in the JSON) leaves its line out.
+    summary["saved_vs_gradient_rule_s"] = None
+    assert not any(line.startswith("saves") for line in plan_check_lines(summary))
 
 
 def test_race_plan_power_axis_spans_a_tenth_of_the_mean_either_side(tmp_path):

@@ -282,8 +282,15 @@ class Config(_Section):
 
 
 def _first_error(exc: ValidationError):
-    err = exc.errors(include_url=False)[0]
-    loc = ".".join(str(x) for x in err["loc"])
+    errors = exc.errors(include_url=False)
+    err = errors[0]
+    where = tuple(err["loc"])
+    if where and where[-1] in ("str", "bool", "int", "float"):
+        # A value of a union (an override: text, true/false or a number) fails each member: the
+        # number's reason is the one to give ("got nan" was "Input should be a valid string").
+        members = {e["loc"][-1]: e for e in errors if tuple(e["loc"][:-1]) == where[:-1]}
+        err, where = members.get("float", err), where[:-1]
+    loc = ".".join(str(x) for x in where)
     msg = err["msg"].removeprefix("Value error, ")
     if err["type"] == "extra_forbidden":
         msg = "unknown key"

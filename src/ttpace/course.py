@@ -7,6 +7,7 @@ one power on.
 
 from __future__ import annotations
 
+import codecs
 import json
 import logging
 import xml.etree.ElementTree as ET
@@ -71,8 +72,10 @@ def read_gpx(path) -> RawTrack:
     if root.tag.rsplit("}", 1)[-1] != "gpx":
         raise InputError(path, "root element", f"valid XML but not GPX (root element <{root.tag}>)")
     _check_gpx_points(path, root)
+    # UTF-16 (with its byte-order mark, as some Windows tools write GPX) is valid XML too.
+    utf16 = text.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
     try:
-        gpx = gpxpy.parse(text.decode("utf-8", errors="replace"))
+        gpx = gpxpy.parse(text.decode("utf-16") if utf16 else text.decode("utf-8", errors="replace"))
     except gpxpy.gpx.GPXException as exc:
         raise InputError(path, "", f"not a readable GPX file ({exc})") from None
     points = [p for trk in gpx.tracks for seg in trk.segments for p in seg.points]
@@ -85,16 +88,20 @@ def read_gpx(path) -> RawTrack:
     lat = np.array([p.latitude for p in points], dtype=float)
     lon = np.array([p.longitude for p in points], dtype=float)
     ele = np.array([np.nan if p.elevation is None else p.elevation for p in points], dtype=float)
+    given = np.array([p.elevation is not None for p in points])
     bad = ~np.isfinite(lat) | ~np.isfinite(lon) | (np.abs(lat) > 90) | (np.abs(lon) > 180)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(path, f"{source} {i + 1}", f"invalid coordinates lat={lat[i]}, lon={lon[i]} "
                          f"({int(bad.sum())} such points)")
-    missing = ~np.isfinite(ele)
+    missing = ~given
     if missing.any():
         i = int(np.flatnonzero(missing)[0])
         raise InputError(path, f"{source} {i + 1}",
                          f"no elevation ({int(missing.sum())} of {ele.size} points lack <ele>)")
+    if not np.isfinite(ele).all():  # <ele>nan</ele> or <ele>inf</ele>: there, but not a height
+        i = int(np.flatnonzero(~np.isfinite(ele))[0])
+        raise InputError(path, f"{source} {i + 1}", f"<ele> is {ele[i]:g}, not a finite number of metres")
     _check_elevation(path, ele, source)
     if lat.size < 2:
         raise InputError(path, "", "the GPX has only one point; a course needs at least two")
@@ -260,6 +267,39 @@ def path_radius_m(distance_m, east_m, north_m, radius_points: int, smoothing_m: 
     return np.where(ends, geo.circle_radius_m(east_m, north_m, radius_points), smoothed)
 
 
+#: A track that turns back on itself by more than this between two legs turns round there
+#: (an out-and-back course drawn in a route planner: out to one point, back the same way) [deg].
+U_TURN_DEG = 150.0
+#: The radius a rider turns round in [m]: half the width of a two-lane road (2 x 3.5 m lanes
+#: and their margins, some 8 m), the rider crossing it. An assumption, not a measurement: at
+#: the realistic profile's 0.6 g that is 17 km/h through the turn. The circle fitted to an
+#: exact reversal is a straight line (infinite radius), which raced the turn at full speed.
+U_TURN_RADIUS_M = 4.0
+#: A reversal with another within this distance is a glitch, not a U-turn [m].
+U_TURN_ALONE_M = 100.0
+
+
+def _mark_u_turns(radius_m, grid_m, distance_m, heading_deg):
+    """Set the radius of the grid points either side of each U-turn of the track (a turn of more
+    than :data:`U_TURN_DEG` between consecutive legs) to at most :data:`U_TURN_RADIUS_M`, in place."""
+    turn = np.abs((np.diff(heading_deg[:-1]) + 180.0) % 360.0 - 180.0)  # heading_deg[-1] repeats a leg
+    # The point between the two legs, to a micrometre (one on a grid point marks that one only).
+    at_m = np.round(distance_m[1:-1][turn > U_TURN_DEG], 6)
+    # A rider turns round once; a track that goes back and forth within metres is a GPS glitch
+    # (Tokyo 2020's at its lap line: 19 m back, then on), whose smoothed path has no corner.
+    gaps = np.diff(at_m)
+    alone = np.ones(at_m.size, dtype=bool)
+    alone[1:] &= gaps > U_TURN_ALONE_M
+    alone[:-1] &= gaps > U_TURN_ALONE_M
+    at_m = at_m[alone]
+    if at_m.size == 0:
+        return
+    below = np.clip(np.searchsorted(grid_m, at_m, side="right") - 1, 0, grid_m.size - 1)  # last grid point <= it
+    above = np.clip(np.searchsorted(grid_m, at_m, side="left"), 0, grid_m.size - 1)  # first >= it (the same, on one)
+    for i in np.unique(np.concatenate([below, above])):
+        radius_m[i] = min(radius_m[i], U_TURN_RADIUS_M)
+
+
 def _unshrink_radius_m(radius_m, smoothing_m):
     """Undo the shrinking of arcs by Gaussian smoothing [m].
 
@@ -313,6 +353,7 @@ def grid_course(track: RawTrack, settings: CourseSettings) -> pd.DataFrame:
         # Interpolate curvature, not radius, so an infinite radius (straight) blends correctly.
         with np.errstate(divide="ignore"):
             out["radius_m"] = 1.0 / np.interp(grid, d, 1.0 / radius)
+        _mark_u_turns(out["radius_m"], grid, d, heading)
     else:
         nan = np.full(grid.size, np.nan)
         out.update(lat_deg=nan, lon_deg=nan, elevation_m=elevation, east_m=nan, north_m=nan,

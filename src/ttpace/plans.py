@@ -605,7 +605,7 @@ def plans_lap_table(course: pd.DataFrame, plan_paths, starts_m=None, course_path
     """
     starts = lap_starts_m(course) if starts_m is None else np.asarray(starts_m, float)
     length = float(course["distance_m"].iloc[-1])
-    if starts[0] != 0.0 or np.any(np.diff(starts) <= 0) or starts[-1] >= length:
+    if not np.isfinite(starts).all() or starts[0] != 0.0 or np.any(np.diff(starts) <= 0) or starts[-1] >= length:
         raise InputError("--lap-starts", ",".join(f"{x:g}" for x in starts),
                          f"lap starts must be 0 first, then increase, all inside the course (0-{length:.0f} m)")
     rows = []

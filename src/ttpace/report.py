@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from .course import has_headings  # noqa: E402
 from .plots import _hms  # noqa: E402
 
 #: Half the power axis of the race-plan page at least, as a fraction of the mean power [-].
@@ -45,18 +46,23 @@ def _saved_s(seconds):
     return f"{round(seconds, 1) + 0.0:.1f}" if abs(seconds) < 10 else f"{seconds:.0f}"
 
 
-def plan_check_lines(summary) -> list[str]:
-    """The feasibility check and the time saved against the pacing rules, in words."""
+def plan_check_lines(summary, has_map=True) -> list[str]:
+    """The feasibility check and the time saved against the pacing rules, in words.
+
+    ``has_map`` False (a course given as an elevation profile): its corners are unknown, not
+    free, so no line says they cost 0 s."""
     h = summary.get("hardest_effort")
     if not h:
         return []
     d = _m_ss(h["duration_s"])
     lines = [f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
              + ("" if summary.get("within_curve", True) else " (beyond your curve!)")]
-    if "saved_vs_even_s" in summary:
+    if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
-    if summary.get("time_lost_in_corners_s") is not None:
+    if not has_map:
+        lines.append("corners not raced (an elevation profile has no map)")
+    elif summary.get("time_lost_in_corners_s") is not None:
         lines.append(f"corners cost {summary['time_lost_in_corners_s']:.0f} s (braking in and out)")
     if summary.get("coasting_m"):
         lines.append(f"no pedalling (tuck) for {summary['coasting_m'] / 1000:.1f} km")
@@ -105,7 +111,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
              f"average {course['distance_m'].iloc[-1] / t_finish * 3.6:.1f} km/h",
              f"mean power {np.average(plan['power_w'], weights=np.diff(plan['split_time_s'], prepend=0)):.0f} W",
              f"energy left at the line {plan['energy_end'].iloc[-1]:.2f}"]
-    lines += plan_check_lines(summary)
+    lines += plan_check_lines(summary, has_headings(course))
     if head_unit_files:  # the FIT workout and course written beside the plan (ttpace export)
         lines += ["on the head unit:"] + [f"  {Path(f).name}" for f in head_unit_files]
     if miss:

@@ -31,6 +31,9 @@ CARD_RANGES = {
     "cda_m2": (0.1, 1.0, True),  # 0.17 to 0.25 in a TT position, about 0.4 upright
     "crr": (0.001, 0.05, True),  # 0.002 on a track, 0.01 to 0.02 on gravel
 }
+#: Longest duration a power curve may give [s]: a day (the longest races ridden non-stop,
+#: the 24-hour records, are of this order; a row of 1e9 s was fitted, bending A to it).
+MAX_CURVE_DURATION_S = 86_400.0
 #: Bounds of the Omni-PD fit, also the range a fixed or fitted parameter must lie in.
 OMNI_BOUNDS = {"cp_w": (1.0, 3000.0), "w_prime_j": (1.0, 2e5), "pmax_w": (1.0, 5000.0), "a_w": (0.0, 500.0)}
 #: A fitted W' below this is warned of [J]: the shipped riders' (published curves of elite
@@ -85,6 +88,8 @@ def read_card(path, need_cda=True) -> RiderCard:
     for key in ("name", "sex", "note"):
         if key in data and data[key] is not None and not isinstance(data[key], (str, int, float)):
             raise InputError(path, f"key {key!r}", f"must be text, got {type(data[key]).__name__}")
+    if data["name"] is None or not str(data["name"]).strip():  # "name:" left empty named the rider "None"
+        raise InputError(path, "key 'name'", "is empty; the name goes on the race plan and the head unit")
     fit = data.get("fit") or {}
     if not isinstance(fit, dict):
         raise InputError(path, "key 'fit'", f"must be a mapping (fixed: {{...}}, note: ...), got {fit!r}")
@@ -100,6 +105,9 @@ def read_card(path, need_cda=True) -> RiderCard:
         lo, hi = OMNI_BOUNDS[k]
         if not _is_number(v) or not lo <= v <= hi:
             raise InputError(path, f"key 'fit.fixed.{k}'", f"must be a number in [{lo:g}, {hi:g}], got {v!r}")
+    if "pmax_w" in fixed and "cp_w" in fixed and not fixed["pmax_w"] > fixed["cp_w"]:
+        raise InputError(path, "key 'fit.fixed.pmax_w'", f"must exceed fit.fixed.cp_w ({fixed['pmax_w']!r} <= "
+                         f"{fixed['cp_w']!r})")
     return RiderCard(path, str(data["name"]), float(data["mass_kg"]), float(data["bike_mass_kg"]),
                      float(data.get("cda_m2", np.nan)), data.get("sex"), data.get("crr"), str(data.get("note", "")),
                      {k: float(v) for k, v in fixed.items()}, str(fit.get("note", "")))
@@ -134,6 +142,12 @@ def read_mmp(path) -> pd.DataFrame:
         raise InputError(path, f"row {i + 2}, column power_w",
                          f"{out['power_w'].iloc[i]:g} W is above any rider's best ({MAX_PLAUSIBLE_POWER_W:g} W, "
                          "over the highest sprint peaks measured; check the units)")
+    longer = np.flatnonzero(out["duration_s"].to_numpy() > MAX_CURVE_DURATION_S)
+    if longer.size:
+        i = int(longer[0])
+        raise InputError(path, f"row {i + 2}, column duration_s",
+                         f"{out['duration_s'].iloc[i]:g} s is longer than a day ({MAX_CURVE_DURATION_S:g} s): no "
+                         "effort is held that long, and the fit would bend the curve's long end to it; check the units")
     out["source"] = df["source"] if "source" in df.columns else ""
     out = out.sort_values("duration_s", kind="stable").reset_index(drop=True)
     dup = out[out.duplicated("duration_s", keep=False)]
@@ -213,7 +227,11 @@ def fit_omni_pd(mmp: pd.DataFrame, fixed: dict | None = None, path="power curve"
         model, names, [cp0, 20000.0, max(1.5 * p.max(), cp0 * 2), 20.0],
         [1.0, 1.0, 1.0, 0.0], [3000.0, 2e5, 5000.0, 500.0], t, p, fixed, path)
     if values["pmax_w"] <= values["cp_w"]:
-        raise InputError(path, "", "fit gives Pmax <= CP; the data cannot fix a physical Omni-PD model")
+        raised = mmp.attrs.get("raised_points") or []
+        why = (f" (the curve does not fall with duration: the envelope raised {len(raised)} of its {len(t)} points, "
+               f"from {raised[0]['duration_s']:g} s on; a power curve is the best power held for each duration, "
+               "lower the longer)") if raised else ""
+        raise InputError(path, "", "fit gives Pmax <= CP; the data cannot fix a physical Omni-PD model" + why)
     for n in free:
         lo, hi = OMNI_BOUNDS[n]
         # A parameter stuck on a bound was not fitted: the curve lies outside what a human rides.

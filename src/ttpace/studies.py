@@ -265,17 +265,19 @@ def study_plans(course, rider, rider_card, segments, plan_paths, kind, cfg, name
     from .simulate import load_model
 
     course_table, _ = read_course(course)
-    by_label = {}
+    by_label, path_of = {}, {}
     for f in plan_paths:
         table, _, params = read_plan(f)
         check_plan_on_course(table, f, course_table, course)
         by_label[Path(f).stem] = (table["power_w"].to_numpy(float), params)
+        path_of[Path(f).stem] = f
 
     def build_model(params):
         model = load_model(course, rider, rider_card, segments, params)
         for label, (power, _) in by_label.items():
             if power.size != model.n_segments:
-                raise InputError("--plans", label, f"{power.size} segments, but the course has {model.n_segments}")
+                raise InputError(path_of[label], "", f"{power.size} segments, but the course's segments file has "
+                                 f"{model.n_segments}: a plan of other segments")
         return model
 
     result = run_study(kind, build_model, by_label, cfg, cfg.seed, stretch_where, name)
