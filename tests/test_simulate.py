@@ -678,3 +678,53 @@ def test_trace_is_parquet_when_named_so(tmp_path, capsys):
     parquet, text = pd.read_parquet(tmp_path / "t.parquet"), pd.read_csv(tmp_path / "t.csv")
     assert list(parquet.columns) == list(text.columns) and len(parquet) == len(text)
     np.testing.assert_allclose(parquet["time_s"], text["time_s"], rtol=1e-5)
+
+
+def test_the_first_compile_is_said_on_a_terminal_only(tmp_path, monkeypatch):
+    """The first race on a machine compiles the kernel for about a minute: said on a terminal
+    when numba's cache index is missing; not when it is there, nor into a log (no terminal)."""
+    import io
+    import sys
+    from types import SimpleNamespace
+
+    from ttpace import simulate as sim
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    def said(index, stream):
+        kernel = SimpleNamespace(signatures=[], _cache=SimpleNamespace(_cache_file=SimpleNamespace(_index_path=index)))
+        monkeypatch.setattr(sim, "_advance", kernel)
+        monkeypatch.setattr(sys, "stderr", stream)
+        sim._say_first_compile()
+        monkeypatch.undo()
+        return stream.getvalue()
+
+    there = tmp_path / "simulate._advance-1.py311.nbi"
+    there.write_text("")
+    assert said(str(tmp_path / "missing.nbi"), Terminal()).startswith("ttpace: compiling the race simulator")
+    assert said(str(there), Terminal()) == ""
+    assert said(str(tmp_path / "missing.nbi"), io.StringIO()) == ""
+
+
+def test_simulate_says_when_the_power_asked_could_not_be_held(tmp_path, capsys):
+    """2,000 W for 43 km printed only "lowest energy 0.000": the line now says the energy ran
+    out and what the rider held from there (the curve model's P0, in the JSON as
+    ``exhausted_power_w``); at 300 W nothing of the kind."""
+    from ttpace import fatigue
+    from ttpace.rider import read_fitted
+
+    course, rider = tmp_path / "flat.parquet", tmp_path / "ganna.json"
+    assert cli(["course", "data/tracks/demo-flat-p2p.gpx", "-o", str(course)]) == 0
+    assert cli(["fit", "data/riders/ganna.mmp.csv", "-o", str(rider)]) == 0
+    base = ["simulate", "--course", str(course), "--rider", str(rider), "--rider-card", "data/riders/ganna.yaml"]
+    p0 = float(fatigue.exhausted_power_w(read_fitted(rider), "curve"))
+    capsys.readouterr()
+    assert cli([*base, "--power", "2000"]) == 0
+    assert f"(the energy ran out: from there the rider held at most {p0:.0f} W" in capsys.readouterr().out
+    assert cli([*base, "--power", "2000", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["exhausted"] and out["exhausted_power_w"] == p0
+    assert cli([*base, "--power", "300"]) == 0
+    assert "ran out" not in capsys.readouterr().out

@@ -200,8 +200,11 @@ def _simulate(args):
         print(dumps(out))
     else:
         t = out["finish_time_s"]
+        # Asked more than the rider has: said, not left to "lowest energy 0.000".
+        empty = (f" (the energy ran out: from there the rider held at most {out['exhausted_power_w']:.0f} W, not "
+                 "the power asked)") if out["exhausted"] else ""
         print(f"finish {t:.1f} s ({t / 60:.2f} min), {out['average_speed_mps'] * 3.6:.2f} km/h, "
-              f"lowest energy {out['min_energy']:.3f}, {out['time_lost_in_corners_s']:.1f} s lost in corners"
+              f"lowest energy {out['min_energy']:.3f}{empty}, {out['time_lost_in_corners_s']:.1f} s lost in corners"
               if t else "did not finish (stalled)")
 
 

@@ -66,6 +66,8 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import os
+import sys
 from dataclasses import dataclass
 
 import numba
@@ -613,6 +615,18 @@ class RaceState:
         return RaceState(*(a[idx] for a in self._arrays()))
 
 
+def _say_first_compile():
+    """Say, on a terminal, that the first race on this machine compiles the kernel: a minute
+    with no word looked like a hang to a newcomer (the pipeline's logs get nothing). Known from
+    numba's cache index beside the module; where numba keeps it elsewhere, nothing is said."""
+    if _advance.signatures or not sys.stderr.isatty():
+        return
+    cache = getattr(getattr(getattr(_advance, "_cache", None), "_cache_file", None), "_index_path", None)
+    if cache is not None and not os.path.exists(cache):
+        print("ttpace: compiling the race simulator for this machine (once: about a minute; cached after)",
+              file=sys.stderr, flush=True)
+
+
 def _kernel_array(a):
     """``a`` as the kernel takes it: float64, C-contiguous and writable (copied if not).
 
@@ -804,6 +818,7 @@ class RaceModel:
         wind_n, wind_e = self.strategy_winds(wind_speed_mps, wind_from_deg, state.v.size)
         rec = np.empty((0, 5)) if record is None else record
         phys, p = self.resolved, self.params
+        _say_first_compile()
         _advance(state.v, state.t, state.e, state.e_min, state.work, state.coast, state.stalled, power,
                  _kernel_array(rc), _kernel_array(rl), self.rest_rates[0],
                  self.rest_rates[1], wind_n, wind_e,
@@ -956,6 +971,7 @@ def summary(model: RaceModel, powers, res: RaceResult, i=0) -> dict:
         "min_energy": float(res.min_energy[i]),
         "end_energy": float(res.end_energy[i]),
         "exhausted": bool(res.exhausted[i]),
+        "exhausted_power_w": float(model.exhausted_power_w),  # what the rider holds from there
         "stalled": bool(res.stalled[i]),
         "time_lost_in_corners_s": loss if loss is None or np.isfinite(loss) else None,
         "coasting_m": float(res.coasting_m[i]),
