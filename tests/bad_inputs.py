@@ -242,6 +242,17 @@ CASES = {
     # Parquet bytes under a CSV name (and its segments as x.csv.segments.csv): refused.
     "course-output-not-parquet": lambda d, g: (["course", str(g.gpx), "-o", str(d / "out" / "x.csv")],
                                                "-o: " + str(d / "out" / "x.csv") + ": a gridded course is Parquet"),
+    # Outputs named for another format: "optimize -o noext" wrote a CSV named noext, and
+    # "course --segments x.parquet" CSV text over a course.
+    "course-segments-not-csv": lambda d, g: (["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"),
+                                              "--segments", str(d / "out" / "c.parquet.x.parquet")],
+                                             "segments are a CSV table"),
+    "optimize-output-no-extension": lambda d, g: (_optimize(d, g)[:-1] + [str(d / "out" / "noext")],
+                                                  "a plan is a CSV table"),
+    "fit-output-not-json": lambda d, g: (["fit", str(GANNA_MMP), "--card", str(g.card), "-o", str(d / "out" / "r.csv")],
+                                         "a fitted rider is JSON"),
+    "export-output-not-fit": lambda d, g: (["export", str(g.plan), "--course", str(g.course), "--format", "fit-workout",
+                                            "-o", str(d / "out" / "w.txt")], "a head unit reads FIT files"),
     "course-figures-parent-is-file": lambda d, g: (
         ["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"), "--figures", str(_file_parent(d))], "--figures"),
     "fit-output-parent-is-file": lambda d, g: (

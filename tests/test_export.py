@@ -200,17 +200,23 @@ def test_plan_for_another_course_refused(plan_files, tmp_path, capsys):
 
 
 def test_export_refuses_to_overwrite_the_plans_own_files(plan_files, capsys):
-    """-o onto the plan's JSON summary (or its trace) was written over it, and the plan then
-    failed to load ("not a plan summary"): both are inputs, refused like the plan itself."""
+    """-o onto the plan's JSON summary was written over it, and the plan then failed to load
+    ("not a plan summary"): an output not named .fit is refused, and the plan's summary and
+    trace are inputs, which simulate's --trace may not overwrite either."""
     summary = plan_files["plan"].with_suffix(".json")
     before = summary.read_bytes()
-    for target, what in ((summary, "plan (its JSON summary)"),
-                         (plan_files["plan"].with_suffix(".trace.parquet"), "plan (its trace)")):
-        capsys.readouterr()
-        assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]), "--format",
-                    "fit-workout", "-o", str(target)]) == 2
-        assert capsys.readouterr().err == f"ttpace: error: -o: {target}: would overwrite the input given as {what}\n"
-    assert summary.read_bytes() == before and not plan_files["plan"].with_suffix(".trace.parquet").exists()
+    capsys.readouterr()
+    assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]), "--format",
+                "fit-workout", "-o", str(summary)]) == 2
+    assert capsys.readouterr().err == (f"ttpace: error: -o: {summary}: a head unit reads FIT files: give "
+                                       "NAME.fit\n")
+    assert summary.read_bytes() == before
+    trace = plan_files["plan"].with_suffix(".trace.parquet")
+    assert cli(["simulate", "--course", str(plan_files["course"]), "--rider", str(plan_files["dir"] / "none.json"),
+                "--plan", str(plan_files["plan"]), "--trace", str(trace)]) == 2
+    assert capsys.readouterr().err == (f"ttpace: error: --trace: {trace}: would overwrite the input given as "
+                                       "--plan (its trace)\n")
+    assert not trace.exists()
 
 
 def test_an_interrupted_command_leaves_no_output_and_no_traceback(plan_files, tmp_path, monkeypatch, capsys):

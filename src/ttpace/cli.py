@@ -103,10 +103,12 @@ def _course(args):
     from .tables import write_parquet
 
     out = Path(args.output)
-    if out.suffix != ".parquet":  # a course named x.csv would be Parquet bytes under a CSV name
-        raise InputError("-o", str(out), "a gridded course is Parquet: give NAME.parquet (its segments go beside "
-                         "it as NAME.segments.csv)")
+    # A course named x.csv would be Parquet bytes under a CSV name (segments named x.parquet, CSV
+    # text under a Parquet name, were written over a course).
+    _require_suffix("-o", out, ".parquet", "a gridded course is Parquet: give NAME.parquet (its segments go "
+                    "beside it as NAME.segments.csv)")
     seg_path = Path(args.segments) if args.segments else C.segments_path_for(out)
+    _require_suffix("--segments", seg_path, ".csv", "segments are a CSV table: give NAME.csv")
     name = args.name or C.course_name(args.track)
     figures = {}
     if args.figures:
@@ -124,11 +126,18 @@ def _course(args):
     print(json.dumps({k: meta[k] for k in ("total_length_m", "elevation_gain_m", "n_segments")}))
 
 
+def _require_suffix(option, path, suffix, why):
+    """Refuse an output whose name says another format than the one written (``why`` says which)."""
+    if Path(path).suffix.lower() != suffix:
+        raise InputError(option, str(path), why)
+
+
 def _fit(args):
     from .rider import card_beside, fit_rider
     from .tables import write_json
 
     card = card_beside(args.mmp) if args.card is None else args.card
+    _require_suffix("-o", args.output, ".json", "a fitted rider is JSON: give NAME.json")
     check_paths({"mmp": args.mmp, "--card": card}, {"-o": args.output})
     result = fit_rider(args.mmp, card)
     write_json(result, args.output)
@@ -139,6 +148,7 @@ def _fit(args):
 def _mmp(args):
     from .mmp import mmp_from_rides, write_mmp
 
+    _require_suffix("-o", args.output, ".csv", "a power curve is a CSV table: give NAME.mmp.csv")
     check_paths({"rides": args.rides}, {"-o": args.output})
     df = mmp_from_rides(args.rides)
     write_mmp(df, args.output)
@@ -163,6 +173,7 @@ def _export(args):
     from .export import POWER_RANGE_FRACTION, export_plan
     from .plans import plan_inputs
 
+    _require_suffix("-o", args.output, ".fit", "a head unit reads FIT files: give NAME.fit")
     check_paths({**plan_inputs("plan", args.plan), "--course": args.course}, {"-o": args.output})
     fraction = POWER_RANGE_FRACTION if args.power_range_fraction is None else args.power_range_fraction
     print(json.dumps(export_plan(args.plan, args.course, args.format, args.output, args.rider_name,
@@ -211,6 +222,8 @@ def _simulate(args):
 def _optimize(args):
     from . import plans
 
+    _require_suffix("-o", args.output, ".csv", "a plan is a CSV table: give NAME.csv (its summary NAME.json and "
+                    "trace NAME.trace.parquet go beside it)")
     outputs = plans.plan_outputs(args.output)
     check_paths(_model_inputs(args), outputs)
     cfg = _config(args)
