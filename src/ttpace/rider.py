@@ -136,18 +136,15 @@ def read_mmp(path) -> pd.DataFrame:
             raise InputError(path, f"row {i + 2}, column {col}",
                              f"must be a positive number, got {df[col].iloc[i]!r}")
         out[col] = num
-    above = np.flatnonzero(out["power_w"].to_numpy() > MAX_PLAUSIBLE_POWER_W)
-    if above.size:
-        i = int(above[0])
-        raise InputError(path, f"row {i + 2}, column power_w",
-                         f"{out['power_w'].iloc[i]:g} W is above any rider's best ({MAX_PLAUSIBLE_POWER_W:g} W, "
-                         "over the highest sprint peaks measured; check the units)")
-    longer = np.flatnonzero(out["duration_s"].to_numpy() > MAX_CURVE_DURATION_S)
-    if longer.size:
-        i = int(longer[0])
-        raise InputError(path, f"row {i + 2}, column duration_s",
-                         f"{out['duration_s'].iloc[i]:g} s is longer than a day ({MAX_CURVE_DURATION_S:g} s): no "
-                         "effort is held that long, and the fit would bend the curve's long end to it; check the units")
+    for col, most, why in (
+            ("power_w", MAX_PLAUSIBLE_POWER_W, "W is above any rider's best ({:g} W, over the highest sprint peaks "
+             "measured; check the units)"),
+            ("duration_s", MAX_CURVE_DURATION_S, "s is longer than a day ({:g} s): no effort is held that long, and "
+             "the fit would bend the curve's long end to it; check the units")):
+        over = np.flatnonzero(out[col].to_numpy() > most)
+        if over.size:
+            i = int(over[0])
+            raise InputError(path, f"row {i + 2}, column {col}", f"{out[col].iloc[i]:g} " + why.format(most))
     out["source"] = df["source"] if "source" in df.columns else ""
     out = out.sort_values("duration_s", kind="stable").reset_index(drop=True)
     dup = out[out.duplicated("duration_s", keep=False)]
