@@ -17,6 +17,7 @@ boundary between grid points is raced at the nearest grid point.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict
 from pathlib import Path
 
@@ -474,7 +475,8 @@ def check_plan_summary(summary: dict, summary_path, plan: pd.DataFrame | None = 
         if key not in summary or (summary[key] is None and nullable):
             continue
         v = summary[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+        # Finite: the pipeline writes null for a number that does not exist, never Infinity.
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
             raise InputError(summary_path, key, f"must be a number from {lo:g} to {hi:g}"
                              + (" or null" if nullable else "") + f", got {v!r}")
     hardest = summary.get("hardest_effort")
@@ -491,6 +493,8 @@ def check_plan_summary(summary: dict, summary_path, plan: pd.DataFrame | None = 
         raise InputError(summary_path, "power_w", f"{len(recorded) if isinstance(recorded, list) else 'no'} powers "
                          f"for the plan's {len(plan)} rows: the summary of another plan")
     planned = plan["power_w"].to_numpy(float)
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in recorded):
+        raise InputError(summary_path, "power_w", f"must be a list of numbers, got {recorded!r}")
     with np.errstate(invalid="ignore"):
         off = ~(np.abs(np.asarray(recorded, float) - planned) <= 1e-6 * np.maximum(planned, 1.0))
     if off.any():
