@@ -22,10 +22,10 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, get_args
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import InputError
 
@@ -48,7 +48,19 @@ WEATHER_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True, strict=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _a_number_is_a_number(cls, value, info):
+        """No true/false or text where a number goes: pydantic's lax mode took ``true`` as 1
+        (a grid of 1 m) and ``"5"`` as 5. (Its strict mode would also refuse a list where a
+        pair goes, which YAML and JSON give.)"""
+        annotation = cls.model_fields[info.field_name].annotation
+        kinds = get_args(annotation) or (annotation,)
+        if any(k in (int, float) for k in kinds) and bool not in kinds and isinstance(value, (bool, str)):
+            raise ValueError("must be a number")  # _first_error adds what was given
+        return value
 
 
 PositiveFloat = Annotated[float, Field(gt=0)]
