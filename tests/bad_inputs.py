@@ -580,6 +580,11 @@ CASES = {
         finish_time_s=float("nan"))), "calm.json: finish_time_s: must be a number"),
     "race-plan-summary-finish-infinite": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
         finish_time_s=float("inf"))), "calm.json: finish_time_s: must be a number"),
+    # JSON integers have no size: 400 digits overflowed float() in the check itself.
+    "race-plan-summary-finish-400-digits": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
+        finish_time_s=10**400)), "calm.json: finish_time_s: must be a number"),
+    "race-plan-summary-hardest-400-digits": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
+        hardest_effort={**j["hardest_effort"], "duration_s": 10**400})), "calm.json: hardest_effort"),
     "race-plan-summary-powers-text": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
         power_w=["a"] * len(j["power_w"]))), "calm.json: power_w: must be a list of numbers"),
     "race-plan-summary-hardest-list": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(

@@ -76,6 +76,19 @@ def test_options_win_over_settings_and_settings_over_defaults(tmp_path):
     assert (cfg.optimizer.seed, cfg.optimizer.tree.n, cfg.optimizer.tree.k) == (7, 20, 10)
 
 
+def test_text_that_reads_as_a_number_is_a_number():
+    """Snakemake gives every value of a nested ``--config`` as text (its YAML base loader), and
+    PyYAML reads ``5e-2`` (no dot) as text: both are numbers, as they were before true/false
+    were refused where a number goes. Any alphabet names a weather (not a space)."""
+    cfg = shipped()
+    cfg["course"].update(grid_step_m="5")
+    cfg["studies"]["missed_targets"].update(sd_fraction="5e-2")
+    cfg["weather"]["föhn"] = {"wind_speed_mps": "8"}
+    loaded = C.load(cfg, "config.yaml")
+    assert (loaded.course.grid_step_m, loaded.studies.missed_targets.sd_fraction) == (5.0, 0.05)
+    assert loaded.weather["föhn"].wind_speed_mps == 8.0
+
+
 @pytest.mark.parametrize("change, named", [
     (lambda c: c.update(bogus=1), "bogus"),
     (lambda c: c["course"].update(grid_stp_m=10), "grid_stp_m"),
@@ -90,7 +103,8 @@ def test_options_win_over_settings_and_settings_over_defaults(tmp_path):
     (lambda c: c["model"]["overrides"].update(mass_kg=-70), "mass_kg"),
     # Booleans and quoted numbers were taken as numbers (true gridded at 1 m, "5" at 5 m).
     (lambda c: c["course"].update(grid_step_m=True), "course.grid_step_m"),
-    (lambda c: c["course"].update(grid_step_m="5"), "course.grid_step_m"),
+    (lambda c: c["optimizer"]["levels"].update(power_w=[300, True]), "optimizer.levels.power_w"),
+    (lambda c: c["studies"]["missed_targets"].update(stretch_m=[True, 5000]), "studies.missed_targets.stretch_m"),
     (lambda c: c["optimizer"].update(seed=True), "optimizer.seed"),
     # A scenario's name is a file name: "a/b" planned into a folder a/, "" a hidden ".csv".
     (lambda c: c["weather"].update({"a/b": {}}), "'a/b' cannot name a weather scenario"),

@@ -233,3 +233,10 @@ def test_an_exact_out_and_back_turns_round_at_the_u_turn_radius(tmp_path):
     gpx = write_gpx(tmp_path / "glitch.gpx", 45.0 + np.degrees(glitch / 6_371_008.8), np.full(glitch.size, 7.0),
                     np.full(glitch.size, 100.0))
     assert not (C.build_course(gpx)[0]["radius_m"] == C.U_TURN_RADIUS_M).any()
+    # One fix a metre behind the one before, then a right angle: two legs reverse, the road does
+    # not (it was marked a U-turn, 17 km/h at an ordinary junction).
+    north = np.concatenate([np.arange(0.0, 1000.1, 25.0), [999.0], np.full(40, 999.0)])
+    east = np.concatenate([np.zeros(41), [0.0], np.arange(25.0, 1000.1, 25.0)])
+    lon = 7.0 + east / (111_195.0 * np.cos(np.radians(45.0)))
+    gpx = write_gpx(tmp_path / "corner.gpx", 45.0 + north / 111_195.0, lon, np.full(north.size, 100.0))
+    assert not (C.build_course(gpx)[0]["radius_m"] == C.U_TURN_RADIUS_M).any()

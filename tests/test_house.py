@@ -288,6 +288,16 @@ def test_snakemake_dry_run_refuses_a_config_slip_in_one_line(change, named):
     assert "Traceback" not in proc.stderr and "Exception" not in proc.stderr
 
 
+def test_snakemake_dry_run_takes_a_nested_config_number():
+    """Snakemake reads a nested ``--config`` value with YAML's base loader, every number as
+    text: the typed configuration must take it as the number it reads as."""
+    snakemake = Path(sys.executable).parent / "snakemake"
+    proc = subprocess.run([str(snakemake), "-n", "-q", "--directory", str(REPO), "--snakefile",
+                           str(REPO / "Snakefile"), "--config", "course={grid_step_m: 5}"],
+                          capture_output=True, text=True, env={**os.environ, "TTPACE_SHARED_DATA": "/nonexistent"})
+    assert proc.returncode == 0 and "ttpace: error" not in proc.stderr, proc.stderr
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder anyway")
 def test_read_only_folder_is_refused_before_any_work(tmp_path, capsys):
     ro = tmp_path / "ro"

@@ -43,8 +43,12 @@ MAX_SEGMENTS = 1000
 RANDOM_WIND_MAX_SPEED_MPS = 10.0
 
 
-#: What a weather scenario may be named (it is a file name of the plans).
-WEATHER_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+#: What a weather scenario may be named (it is a file name of the plans): letters (any
+#: alphabet), digits, '_', '.' and '-', not starting with '.' or '-'; no space (Snakemake's
+#: shell commands split on it).
+WEATHER_NAME = re.compile(r"[^\W][\w.-]*")
+#: Files beside the plans in results/plans/RIDER/COURSE/ that a weather may not be named as.
+RESERVED_WEATHER_NAMES = {"missed-targets"}
 
 
 class _Section(BaseModel):
@@ -52,15 +56,25 @@ class _Section(BaseModel):
 
     @field_validator("*", mode="before")
     @classmethod
-    def _a_number_is_a_number(cls, value, info):
-        """No true/false or text where a number goes: pydantic's lax mode took ``true`` as 1
-        (a grid of 1 m) and ``"5"`` as 5. (Its strict mode would also refuse a list where a
-        pair goes, which YAML and JSON give.)"""
-        annotation = cls.model_fields[info.field_name].annotation
-        kinds = get_args(annotation) or (annotation,)
-        if any(k in (int, float) for k in kinds) and bool not in kinds and isinstance(value, (bool, str)):
-            raise ValueError("must be a number")  # _first_error adds what was given
+    def _a_number_is_not_true(cls, value, info):
+        """No true/false where a number goes (in a list or pair too): pydantic's lax mode took
+        ``true`` as 1 (a grid of 1 m). Text that reads as a number stays a number: Snakemake
+        gives every value of a nested ``--config`` as text, and PyYAML reads ``5e-2`` as text."""
+        if _numbers_only(cls.model_fields[info.field_name].annotation) and _has_bool(value):
+            raise ValueError("must be a number, not true or false")  # _first_error adds what was given
         return value
+
+
+def _numbers_only(annotation) -> bool:
+    """A number, or a list, pair or optional of numbers, and no bool among its kinds."""
+    kinds = get_args(annotation) or (annotation,)
+    if bool in kinds:
+        return False
+    return any(k in (int, float) or (get_args(k) and _numbers_only(k)) for k in kinds if k is not type(None))
+
+
+def _has_bool(value) -> bool:
+    return isinstance(value, bool) or (isinstance(value, (list, tuple)) and any(isinstance(x, bool) for x in value))
 
 
 PositiveFloat = Annotated[float, Field(gt=0)]
@@ -280,13 +294,15 @@ class Config(_Section):
                              f"scenario (known: {', '.join(self.weather)})")
         if self.weathers and self.report.race_plan_weather not in self.weathers:
             raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not among the weathers "
-                             f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page")
+                             f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page, so set it to "
+                             "one of them")
         # A scenario's name is a file name (results/plans/RIDER/COURSE/WEATHER.csv): "a/b" made a
         # folder, "" a hidden ".csv".
-        bad = [w for w in self.weather if not WEATHER_NAME.fullmatch(w)]
+        bad = [w for w in self.weather if not WEATHER_NAME.fullmatch(w) or w in RESERVED_WEATHER_NAMES]
         if bad:
             raise ValueError(f"weather: {bad[0]!r} cannot name a weather scenario: its name is a file name, so "
-                             "letters, digits, '-', '_' and '.', not starting with '.' or '-'")
+                             "letters, digits, '-', '_' and '.', not starting with '.' or '-', and not "
+                             + ", ".join(sorted(RESERVED_WEATHER_NAMES)) + " (a study's file beside the plans)")
         return self
 
 
@@ -329,6 +345,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     silently: a card with ``mass_kg`` twice raced the second)."""
 
     def construct_mapping(self, node, deep=False):
+        if any(k.tag == "tag:yaml.org,2002:merge" for k, _ in node.value):
+            return super().construct_mapping(node, deep=deep)  # "<<:" may override what it merges
         seen = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)

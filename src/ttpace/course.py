@@ -277,11 +277,18 @@ U_TURN_DEG = 150.0
 U_TURN_RADIUS_M = 4.0
 #: A reversal with another within this distance is a glitch, not a U-turn [m].
 U_TURN_ALONE_M = 100.0
+#: How far before and after a reversal the road must run the other way for a U-turn [m].
+U_TURN_SPAN_M = 30.0
 
 
-def _mark_u_turns(radius_m, grid_m, distance_m, heading_deg):
-    """Set the radius of the grid points either side of each U-turn of the track (a turn of more
-    than :data:`U_TURN_DEG` between consecutive legs) to at most :data:`U_TURN_RADIUS_M`, in place."""
+def _mark_u_turns(radius_m, grid_m, distance_m, east_m, north_m, heading_deg):
+    """Set the radius of the grid points either side of each U-turn of the track to at most
+    :data:`U_TURN_RADIUS_M`, in place.
+
+    A U-turn: consecutive legs turn by more than :data:`U_TURN_DEG`, and so does the road
+    around them, :data:`U_TURN_SPAN_M` before against :data:`U_TURN_SPAN_M` after (one GPS
+    fix a metre behind the one before, then a right-angle corner, reverses two legs but not
+    the road); a reversal with another within :data:`U_TURN_ALONE_M` is a glitch."""
     turn = np.abs((np.diff(heading_deg[:-1]) + 180.0) % 360.0 - 180.0)  # heading_deg[-1] repeats a leg
     # The point between the two legs, to a micrometre (one on a grid point marks that one only).
     at_m = np.round(distance_m[1:-1][turn > U_TURN_DEG], 6)
@@ -294,6 +301,13 @@ def _mark_u_turns(radius_m, grid_m, distance_m, heading_deg):
     at_m = at_m[alone]
     if at_m.size == 0:
         return
+
+    def where(d):
+        return np.interp(d, distance_m, east_m), np.interp(d, distance_m, north_m)
+
+    (e0, n0), (e1, n1), (e2, n2) = where(at_m - U_TURN_SPAN_M), where(at_m), where(at_m + U_TURN_SPAN_M)
+    road_turn = np.degrees(np.abs(np.angle(np.exp(1j * (np.arctan2(n2 - n1, e2 - e1) - np.arctan2(n1 - n0, e1 - e0))))))
+    at_m = at_m[road_turn > U_TURN_DEG]
     below = np.clip(np.searchsorted(grid_m, at_m, side="right") - 1, 0, grid_m.size - 1)  # last grid point <= it
     above = np.clip(np.searchsorted(grid_m, at_m, side="left"), 0, grid_m.size - 1)  # first >= it (the same, on one)
     for i in np.unique(np.concatenate([below, above])):
@@ -353,7 +367,7 @@ def grid_course(track: RawTrack, settings: CourseSettings) -> pd.DataFrame:
         # Interpolate curvature, not radius, so an infinite radius (straight) blends correctly.
         with np.errstate(divide="ignore"):
             out["radius_m"] = 1.0 / np.interp(grid, d, 1.0 / radius)
-        _mark_u_turns(out["radius_m"], grid, d, heading)
+        _mark_u_turns(out["radius_m"], grid, d, east, north, heading)
     else:
         nan = np.full(grid.size, np.nan)
         out.update(lat_deg=nan, lon_deg=nan, elevation_m=elevation, east_m=nan, north_m=nan,

@@ -56,7 +56,7 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
     ``ttpace optimize`` writes, or the same columns by hand) and its JSON summary, ``{}`` if
     none is beside it. Powers within :func:`ttpace.plans.plan_power_w`'s range, times and
     positions not negative, every segment ending after it starts."""
-    from .plans import check_plan_summary, plan_numbers, plan_power_w, read_plan_csv, read_plan_summary, shown
+    from .plans import check_summary_is_of_plan, plan_numbers, plan_power_w, read_plan_csv, read_plan_summary, shown
 
     path = Path(path)
     plan = plan_numbers(read_plan_csv(path), PLAN_COLUMNS, path)
@@ -69,7 +69,7 @@ def read_plan(path) -> tuple[pd.DataFrame, dict]:
         i = int(np.flatnonzero(~(plan["end_m"] > plan["start_m"]))[0])
         raise InputError(path, f"row {i + 2}", "a segment must end after it starts")
     summary = read_plan_summary(path, required=False)
-    check_plan_summary(summary, path.with_suffix(".json"), plan)
+    check_summary_is_of_plan(summary, path.with_suffix(".json"), plan)
     return plan, summary
 
 
@@ -203,7 +203,9 @@ def plan_rider_name(plan_path, summary: dict) -> str | None:
     from .provenance import find_recorded
     from .rider import read_card
 
-    record = summary.get("inputs", {}).get("rider_card", {})
+    inputs = summary.get("inputs")
+    record = inputs.get("rider_card") if isinstance(inputs, dict) else None
+    record = record if isinstance(record, dict) else {}  # a summary edited by hand: the folder names him
     card, _ = find_recorded(record.get("file"), record.get("resolved"), record.get("sha256"))
     try:
         if card:

@@ -417,7 +417,7 @@ def read_plan(path):
         raise InputError(summary_path, "params", f"not the parameters of this ttpace ({exc})") from None
     ph.check(params, str(summary_path))
     numeric = plan_numbers(table, ("segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"), path)
-    check_plan_summary(summary, summary_path, numeric)
+    check_summary_is_of_plan(summary, summary_path, numeric)
     return numeric, summary, params
 
 
@@ -466,37 +466,48 @@ SUMMARY_NUMBERS = {
 HARDEST_EFFORT_KEYS = ("duration_s", "plan_w", "curve_w", "ratio")
 
 
-def check_plan_summary(summary: dict, summary_path, plan: pd.DataFrame | None = None):
-    """Refuse a plan summary whose quoted numbers are not numbers (a JSON edited by hand), or
-    that was written for other powers than the plan's (the CSV edited since, so that its
-    predicted time and checks are another plan's). Summaries without ``power_w`` (written
-    before it was recorded) are not compared."""
+def _finite(v) -> bool:
+    """A JSON number (not true/false) that is finite as a float (a 400-digit integer is not)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
+def check_plan_summary(summary: dict, summary_path):
+    """Refuse a plan summary whose quoted numbers are not numbers (a JSON edited by hand):
+    finite (the pipeline writes null for a number that does not exist, never Infinity) and in
+    range, ``hardest_effort`` an object of numbers."""
     for key, (lo, hi, nullable) in SUMMARY_NUMBERS.items():
         if key not in summary or (summary[key] is None and nullable):
             continue
         v = summary[key]
-        # Finite: the pipeline writes null for a number that does not exist, never Infinity.
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and lo <= v <= hi):
+        if not (_finite(v) and lo <= v <= hi):
             raise InputError(summary_path, key, f"must be a number from {lo:g} to {hi:g}"
                              + (" or null" if nullable else "") + f", got {v!r}")
     hardest = summary.get("hardest_effort")
-    if hardest is not None:
-        if not isinstance(hardest, dict) or not all(
-                isinstance(hardest.get(k), (int, float)) and not isinstance(hardest.get(k), bool)
-                and np.isfinite(hardest[k]) and hardest[k] >= 0 for k in HARDEST_EFFORT_KEYS):
-            raise InputError(summary_path, "hardest_effort", f"must be an object of {', '.join(HARDEST_EFFORT_KEYS)} "
-                             f"(numbers, not negative), got {hardest!r}")
+    if hardest is not None and not (isinstance(hardest, dict) and all(
+            _finite(hardest.get(k)) and hardest[k] >= 0 for k in HARDEST_EFFORT_KEYS)):
+        raise InputError(summary_path, "hardest_effort", f"must be an object of {', '.join(HARDEST_EFFORT_KEYS)} "
+                         f"(numbers, not negative), got {hardest!r}")
+
+
+def check_summary_is_of_plan(summary: dict, summary_path, plan: pd.DataFrame):
+    """Refuse a summary written for other powers than the plan's (the CSV edited since, so that
+    its predicted time and checks are another plan's). Summaries without ``power_w`` (written
+    before it was recorded) are not compared."""
     recorded = summary.get("power_w")
-    if plan is None or recorded is None:
+    if recorded is None:
         return
     if not isinstance(recorded, list) or len(recorded) != len(plan):
         raise InputError(summary_path, "power_w", f"{len(recorded) if isinstance(recorded, list) else 'no'} powers "
                          f"for the plan's {len(plan)} rows: the summary of another plan")
-    planned = plan["power_w"].to_numpy(float)
-    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in recorded):
+    if not all(_finite(x) for x in recorded):
         raise InputError(summary_path, "power_w", f"must be a list of numbers, got {recorded!r}")
-    with np.errstate(invalid="ignore"):
-        off = ~(np.abs(np.asarray(recorded, float) - planned) <= 1e-6 * np.maximum(planned, 1.0))
+    planned = plan["power_w"].to_numpy(float)
+    off = ~(np.abs(np.asarray(recorded, float) - planned) <= 1e-6 * np.maximum(planned, 1.0))
     if off.any():
         i = int(np.flatnonzero(off)[0])
         raise InputError(summary_path, "power_w", f"the plan was edited since this summary was written (row {i + 2}: "

@@ -46,9 +46,16 @@ def find_recorded(file, resolved=None, sha256=None) -> tuple[str | None, bool]:
     (``resolved``); of those that exist, one with the recorded sha256 comes first, else the
     first that exists (an input may be corrected after it was recorded). (None, False) where
     neither exists."""
-    places = list(dict.fromkeys(p for p in (file, resolved) if p))
+    places = list(dict.fromkeys(p for p in (file, resolved) if isinstance(p, str) and p))
     found = [p for p in places if Path(p).is_file()]
-    same = [p for p in found if sha256 and sha256_of(p) == sha256]
+
+    def recorded_bytes(p):
+        try:
+            return sha256_of(p) == sha256
+        except OSError:  # there but unreadable: not the recorded one, and reading it says so
+            return False
+
+    same = [p for p in found if sha256 and recorded_bytes(p)]
     if same:
         return same[0], True
     return (found[0], False) if found else (None, False)
