@@ -489,6 +489,16 @@ CASES = {
     "settings-nested-too-deeply": lambda d, g: (["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"),
                                                  "--settings", '{"a": ' * 100_000 + "1" + "}" * 100_000],
                                                 "--settings: nested too deeply"),
+    # 100,000 nested brackets in a settings file: PyYAML took minutes before refusing it.
+    "settings-file-nested-too-deeply": lambda d, g: ((d / "deep.yaml").write_text('{"a": ' * 100_000 + "1"
+                                                                                + "}" * 100_000) and
+                                                     ["course", str(g.gpx), "-o", str(d / "out" / "c.parquet"),
+                                                      "--settings", str(d / "deep.yaml")],
+                                                     "deep.yaml: nested too deeply to be a config (over 100 levels)"),
+    # A wind speed given twice crashed the wind-grid study ("Index contains duplicate entries").
+    "study-wind-speed-twice": lambda d, g: (_study(d, g, "wind-grid", "--settings",
+                                                   '{"studies": {"wind_grid": {"speeds_mps": [0, 0, 5]}}}'),
+                                            "studies.wind_grid.speeds_mps: gives 0 twice"),
     # A segment number of 1e20 wrapped round to -2**63 in the plan written; 0 and -1 went through.
     "segments-id-huge": lambda d, g: _segments_file(d, g, lambda s: s.assign(segment_id=s["segment_id"] * 1e20)),
     "segments-id-zero": lambda d, g: _segments_file(d, g, lambda s: s.assign(segment_id=s["segment_id"] - 1)),
@@ -574,6 +584,11 @@ CASES = {
         start_m=t["start_m"] - np.where(np.arange(len(t)) == 1, 100.0, 0.0))), "row 3, column start_m"),
     "export-plan-splits-falling": lambda d, g: (_workout_of(d, g, csv=lambda t: t.assign(
         split_time_s=t["split_time_s"].iloc[::-1].to_numpy())), "column split_time_s"),
+    # The powers themselves: a page was drawn of -100 W and of 1e6 W.
+    "race-plan-plan-power-negative": lambda d, g: (_page_of(d, g, csv=lambda t: t.assign(power_w=-100.0),
+                                                            summary=_no_powers), "column power_w"),
+    "race-plan-plan-power-1e6": lambda d, g: (_page_of(d, g, csv=lambda t: t.assign(power_w=1e6),
+                                                       summary=_no_powers), "column power_w"),
     "race-plan-summary-finish-text": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(
         finish_time_s="soon")), "calm.json: finish_time_s: must be a number"),
     "race-plan-summary-finish-nan": lambda d, g: (_page_of(d, g, summary=lambda j: j.update(

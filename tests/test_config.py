@@ -112,6 +112,11 @@ def test_text_that_reads_as_a_number_is_a_number():
     # The race-plan weather not run: a missing input in the middle of Snakemake's DAG, before.
     (lambda c: c.update(weathers=["rain"]), "not among the weathers run"),
     (lambda c: c.update(tracks_dirs=[]), "tracks_dirs"),
+    # A list names each thing once (a rider or weather twice would be planned twice into one file).
+    (lambda c: c.update(weathers=["calm", "calm"]), "weathers: gives 'calm' twice"),
+    (lambda c: c.update(riders=["ganna", "ganna"]), "riders: gives 'ganna' twice"),
+    # The bad name said, not the race-plan weather the bad name left unknown.
+    (lambda c: c.update(weather={"a/b": {}}), "'a/b' cannot name a weather scenario"),
     # An override is text, true/false or a number: "got nan" was "Input should be a valid string".
     (lambda c: c["model"]["overrides"].update(cda_m2=float("nan")), "cda_m2: Input should be a finite number"),
 ])

@@ -22,7 +22,7 @@ import json
 import math
 import re
 from pathlib import Path
-from typing import Annotated, Literal, get_args
+from typing import Annotated, Literal, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -60,8 +60,20 @@ class _Section(BaseModel):
         """No true/false where a number goes (in a list or pair too): pydantic's lax mode took
         ``true`` as 1 (a grid of 1 m). Text that reads as a number stays a number: Snakemake
         gives every value of a nested ``--config`` as text, and PyYAML reads ``5e-2`` as text."""
-        if _numbers_only(cls.model_fields[info.field_name].annotation) and _has_bool(value):
+        annotation = cls.model_fields[info.field_name].annotation
+        if _numbers_only(annotation) and _has_bool(value):
             raise ValueError("must be a number, not true or false")  # _first_error adds what was given
+        # A list names each thing once: a wind speed given twice crashed the wind-grid study's
+        # table, a rider or weather given twice would be planned twice into the same files.
+        if isinstance(value, list) and any(get_origin(k) is list for k in (get_args(annotation) or (annotation,))
+                                           + (annotation,)):
+            seen = set()
+            for x in value:
+                if not isinstance(x, (str, int, float)):
+                    continue  # the field's own type says what is wrong with it
+                if x in seen:
+                    raise ValueError(f"gives {x!r} twice; each once")
+                seen.add(x)
         return value
 
 
@@ -289,13 +301,6 @@ class Config(_Section):
         unknown = [w for w in self.weathers if w not in self.weather]
         if unknown:
             raise ValueError(f"weathers: {', '.join(unknown)} not in weather (known: {', '.join(self.weather)})")
-        if self.report.race_plan_weather not in self.weather:
-            raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not a weather "
-                             f"scenario (known: {', '.join(self.weather)})")
-        if self.weathers and self.report.race_plan_weather not in self.weathers:
-            raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not among the weathers "
-                             f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page, so set it to "
-                             "one of them")
         # A scenario's name is a file name (results/plans/RIDER/COURSE/WEATHER.csv): "a/b" made a
         # folder, "" a hidden ".csv".
         bad = [w for w in self.weather if not WEATHER_NAME.fullmatch(w) or w in RESERVED_WEATHER_NAMES]
@@ -303,6 +308,13 @@ class Config(_Section):
             raise ValueError(f"weather: {bad[0]!r} cannot name a weather scenario: its name is a file name, so "
                              "letters, digits, '-', '_' and '.', not starting with '.' or '-', and not "
                              + ", ".join(sorted(RESERVED_WEATHER_NAMES)) + " (a study's file beside the plans)")
+        if self.report.race_plan_weather not in self.weather:
+            raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not a weather "
+                             f"scenario (known: {', '.join(self.weather)})")
+        if self.weathers and self.report.race_plan_weather not in self.weathers:
+            raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not among the weathers "
+                             f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page, so set it to "
+                             "one of them")
         return self
 
 
@@ -359,6 +371,23 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+#: Deepest nesting of brackets a card or config may have; theirs is 4 or 5.
+MAX_YAML_DEPTH = 100
+
+
+def _nesting_depth(text: str) -> int:
+    """Deepest nesting of flow brackets ([ and {) in ``text``, by counting: brackets inside
+    quoted text count too, which only overstates the depth of a file far from the limit."""
+    depth = deepest = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth = max(depth - 1, 0)
+    return deepest
+
+
 def read_yaml(path, what="YAML file"):
     """A small YAML file: errors (and YAML alias bombs) as one line naming the file and place."""
     path = Path(path)
@@ -374,6 +403,8 @@ def read_yaml(path, what="YAML file"):
         text = text.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(path, f"byte {exc.start}", f"not UTF-8 text; a {what} is UTF-8") from None
+    if _nesting_depth(text) > MAX_YAML_DEPTH:  # PyYAML takes minutes on 100,000 nested brackets
+        raise InputError(path, "", f"nested too deeply to be a {what} (over {MAX_YAML_DEPTH} levels)")
     try:
         # Aliases let a few lines expand to gigabytes (a "billion laughs"); no card or config needs them.
         for event in yaml.parse(text, Loader=yaml.SafeLoader):

@@ -417,6 +417,7 @@ def read_plan(path):
         raise InputError(summary_path, "params", f"not the parameters of this ttpace ({exc})") from None
     ph.check(params, str(summary_path))
     numeric = plan_numbers(table, ("segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end"), path)
+    plan_power_w(numeric, path)  # within what a human holds (a page was drawn of -100 W)
     check_summary_is_of_plan(summary, summary_path, numeric)
     return numeric, summary, params
 
