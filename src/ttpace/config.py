@@ -65,8 +65,8 @@ class _Section(BaseModel):
             raise ValueError("must be a number, not true or false")  # _first_error adds what was given
         # A list names each thing once: a wind speed given twice crashed the wind-grid study's
         # table, a rider or weather given twice would be planned twice into the same files.
-        if isinstance(value, list) and any(get_origin(k) is list for k in (get_args(annotation) or (annotation,))
-                                           + (annotation,)):
+        listed = get_origin(annotation) is list or any(get_origin(k) is list for k in get_args(annotation))
+        if listed and isinstance(value, list):
             seen = set()
             for x in value:
                 if not isinstance(x, (str, int, float)):
