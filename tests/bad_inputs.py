@@ -535,7 +535,7 @@ CASES = {
     # A row of 1e9 s (31 years) was fitted, bending the curve's long end (A = 4.2 W) to it.
     "fit-curve-a-year-long": lambda d, g: ((d / "long.mmp.csv").write_text(
         "duration_s,power_w\n5,1200\n60,700\n300,500\n1200,440\n1000000000,200\n") and
-        ["fit", str(d / "long.mmp.csv"), "-o", str(d / "out" / "r.json")], "row 6, column duration_s"),
+        ["fit", str(d / "long.mmp.csv"), "-o", str(d / "out" / "r.json")], "line 6, column duration_s"),
     # Power rising with duration: "Pmax <= CP" said nothing of why.
     "fit-curve-rising": lambda d, g: ((d / "rising.mmp.csv").write_text(
         "duration_s,power_w\n5,300\n60,350\n300,400\n1200,450\n3600,500\n") and

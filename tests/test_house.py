@@ -324,6 +324,18 @@ def test_snakemake_dry_run_names_riders_and_courses_that_cannot_run(tmp_path):
     assert proc.returncode != 0 and len(errors) == 1 and str(riders / "ganna.yaml") in errors[0] \
         and "cda" in errors[0], proc.stderr
     shutil.copy(REPO / "data" / "riders" / "ganna.yaml", riders / "ganna.yaml")
+    # So did a curve's power that is not a number; the message names its line under the comments.
+    curve = riders / "ganna.mmp.csv"
+    lines = curve.read_text().splitlines()
+    row = next(i for i, line in enumerate(lines) if line.startswith("1200,"))
+    lines[row] = lines[row].replace("1200,", "1200,W", 1)
+    curve.write_text("\n".join(lines) + "\n")
+    proc = dry_run()
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("ttpace: error:")]
+    assert proc.returncode != 0 and len(errors) == 1, proc.stderr
+    assert errors[0].startswith(f"ttpace: error: {curve}: line {row + 1}, column power_w: must be a positive number"), \
+        errors
+    shutil.copy(REPO / "data" / "riders" / "ganna.mmp.csv", curve)
     tracks = tmp_path / "tracks"
     tracks.mkdir()
     shutil.copy(REPO / "data" / "tracks" / "demo-hilly-loop.gpx", tracks / "my race.gpx")

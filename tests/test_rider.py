@@ -136,6 +136,18 @@ def test_shipped_curves_cite_published_figures(shared_data):
             assert re.search(rf"(?<![\d.]){p:g}(?![\d.])", text), (name, p, url.group(0))
 
 
+def test_curve_comments_are_whole_lines(tmp_path):
+    """Only a line that starts with # is a comment: a # inside a row is the row's text (an
+    anchor in a source's URL was cut off there, silently), and each row knows its file line."""
+    f = tmp_path / "r.mmp.csv"
+    f.write_text("# bests\n  # indented comment\nduration_s,power_w,source\n60,500,https://a.example/p#fig-2\n\n"
+                 "# between rows\n1200,380,\"quoted, with # too\"\n")
+    curve = R.read_mmp(f)
+    assert curve["source"].tolist() == ["https://a.example/p#fig-2", "quoted, with # too"]
+    assert curve["row"].tolist() == ["line 4", "line 7"]
+    assert curve["power_w"].tolist() == [500.0, 380.0]
+
+
 # ------------------------------------------------------------- rides -> MMP
 
 
@@ -202,11 +214,16 @@ def test_mmp_cli_best_of_gpx_and_fit(tmp_path):
 
 CURVES = {
     "few": ("duration_s,power_w\n60,500\n300,400\n", "2 point(s) cannot fit 3 free"),
-    "zero": ("duration_s,power_w\n0,500\n300,400\n", "row 2, column duration_s: must be a positive number"),
-    "negative": ("duration_s,power_w\n60,-5\n300,400\n", "row 2, column power_w: must be a positive number"),
-    "nan": ("duration_s,power_w\n60,abc\n300,400\n", "row 2, column power_w: must be a positive number"),
-    "dupes": ("duration_s,power_w\n60,500\n60,480\n600,400\n1200,380\n", "rows 2, 3: duration 60 s given twice"),
+    "zero": ("duration_s,power_w\n0,500\n300,400\n", "line 2, column duration_s: must be a positive number"),
+    "negative": ("duration_s,power_w\n60,-5\n300,400\n", "line 2, column power_w: must be a positive number"),
+    "nan": ("duration_s,power_w\n60,abc\n300,400\n", "line 2, column power_w: must be a positive number"),
+    "dupes": ("duration_s,power_w\n60,500\n60,480\n600,400\n1200,380\n",
+              "line 2 and line 3: duration 60 s given twice"),
     "nocol": ("seconds,power_w\n60,500\n", "missing column duration_s"),
+    # Under comments and a blank line the message names the line a reader finds (it said
+    # "row 3", the third line of the comments).
+    "commented": ("# a rider's published bests\n#\n\nduration_s,power_w,source\n60,500,a\n"
+                  "300,4o0,b\n1200,380,c\n", "line 6, column power_w: must be a positive number, got '4o0'"),
 }
 
 

@@ -125,20 +125,22 @@ def read_mmp(path) -> pd.DataFrame:
     ``attrs["raised_points"]`` lists the points it raised.
     """
     path = Path(path)
-    df = read_text_csv(path, "power-curve CSV", comment="#")
+    df = read_text_csv(path, "power-curve CSV", comment_lines=True)
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
             raise InputError(path, "header", f"missing column {col} (a power curve has duration_s, power_w, source)")
     if len(df) == 0:
         raise InputError(path, "", "no rows under the header (a power curve has a duration_s, power_w row per "
                          "duration)")
-    out = pd.DataFrame({"row": np.arange(2, len(df) + 2)})
+    # Where a message sends the reader: the file's line (under its comments), else the row.
+    lines = df.attrs.get("line")
+    out = pd.DataFrame({"row": [f"line {n}" for n in lines] if lines else [f"row {i + 2}" for i in range(len(df))]})
     for col in ("duration_s", "power_w"):
         num = pd.to_numeric(df[col].str.strip(), errors="coerce").to_numpy(float)
         bad = ~np.isfinite(num) | (num <= 0)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise InputError(path, f"row {i + 2}, column {col}",
+            raise InputError(path, f"{out['row'].iloc[i]}, column {col}",
                              f"must be a positive number, got {df[col].iloc[i]!r}")
         out[col] = num
     for col, most, why in (
@@ -149,7 +151,7 @@ def read_mmp(path) -> pd.DataFrame:
         over = np.flatnonzero(out[col].to_numpy() > most)
         if over.size:
             i = int(over[0])
-            raise InputError(path, f"row {i + 2}, column {col}", f"{out[col].iloc[i]:g} " + why.format(most))
+            raise InputError(path, f"{out['row'].iloc[i]}, column {col}", f"{out[col].iloc[i]:g} " + why.format(most))
     if out["power_w"].max() <= WATTS_PER_KG_CEILING:
         raise InputError(path, "column power_w", f"every power is at most {out['power_w'].max():g}: a curve in "
                          "W/kg? power_w is in watts (multiply by the rider's mass)")
@@ -158,8 +160,7 @@ def read_mmp(path) -> pd.DataFrame:
     dup = out[out.duplicated("duration_s", keep=False)]
     for d, grp in dup.groupby("duration_s"):
         if grp["power_w"].nunique() > 1:
-            rows = ", ".join(str(r) for r in grp["row"])
-            raise InputError(path, f"rows {rows}", f"duration {d:g} s given twice with different powers")
+            raise InputError(path, " and ".join(grp["row"]), f"duration {d:g} s given twice with different powers")
     out = out.drop_duplicates("duration_s").reset_index(drop=True)
     # Maximal mean power can rise with duration (the best 60 s beats the best 45 s when 45
     # does not divide 60): not an error. The fit uses the non-increasing envelope.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
@@ -12,16 +13,36 @@ import pyarrow.parquet as pq
 from .errors import InputError, atomic_output
 
 
-def read_text_csv(path, what, **read_csv_kwargs) -> pd.DataFrame:
+def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.DataFrame:
     """A CSV file with every cell as text (the caller checks and converts its columns).
 
     Every way the file can fail to be a CSV is one :class:`InputError` naming it: missing,
     a folder, not UTF-8, not parseable or empty. ``what`` names the file in the messages
     ("plan CSV", "segments CSV", ...).
+
+    ``comment_lines``: lines whose first character that is not a blank is ``#`` are comments
+    (a ``#`` inside a row, as in a source's URL, is text: pandas' ``comment`` cut the row
+    there), and ``attrs["line"]`` gives each row's line in the file, so that a message names
+    the line a reader finds under the file's comments (absent when a quoted cell spans lines).
     """
     path = Path(path)
+    if not comment_lines:
+        return _parse_csv(path, what, path, read_csv_kwargs)
+    text = _parse_csv(path, what, None, {})
+    kept = [(n, line) for n, line in enumerate(text.splitlines(), 1)
+            if line.strip() and not line.lstrip().startswith("#")]
+    df = _parse_csv(path, what, io.StringIO("\n".join(line for _, line in kept)), read_csv_kwargs)
+    if len(df) + 1 == len(kept):
+        df.attrs["line"] = [n for n, _ in kept[1:]]
+    return df
+
+
+def _parse_csv(path, what, source, read_csv_kwargs):
+    """``source`` parsed as CSV, or with None the text of ``path``; failures name ``path``."""
     try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, **read_csv_kwargs)
+        if source is None:
+            return path.read_text(encoding="utf-8")
+        return pd.read_csv(source, dtype=str, keep_default_na=False, **read_csv_kwargs)
     except FileNotFoundError:
         raise InputError(path, "", "no such file") from None
     except IsADirectoryError:

@@ -1,6 +1,7 @@
 # Helpers shared by the rules: the checked config, and what courses, riders and
 # weathers the run covers.
 import json
+import logging
 import os
 import re
 import sys
@@ -9,7 +10,7 @@ from ttpace.config import load as load_config
 from ttpace.course import discover_courses
 from ttpace.errors import InputError
 from ttpace.plans import check_config
-from ttpace.rider import discover_riders, read_card
+from ttpace.rider import discover_riders, read_card, read_mmp
 from ttpace.validation import read_race_days
 
 # The config is checked once, here, against the typed configuration (the schema in
@@ -75,13 +76,20 @@ COURSE_FILES = _select(_found_courses, config["courses"], "courses")
 COURSES = list(COURSE_FILES)
 RIDER_CARDS = _select(_found_riders, config["riders"], "riders")
 RIDERS = list(RIDER_CARDS)
-# A card's slip (a misspelt key, a mass out of range) said by the dry run, in one line, not
-# by its fit job after the courses are made.
-for _card in RIDER_CARDS.values():
-    try:
+# A card's or a curve's slip (a misspelt key, a mass out of range, a power that is not a
+# number) said by the dry run, in one line, not by its fit job after the courses are made.
+# The curve's warnings (points raised to the envelope) are its fit job's to log, not said twice.
+_rider_log = logging.getLogger("ttpace.rider")
+_rider_log_level = _rider_log.level
+_rider_log.setLevel(logging.ERROR)
+try:
+    for _name, _card in RIDER_CARDS.items():
         read_card(_card)
-    except InputError as exc:
-        sys.exit(f"ttpace: error: {exc}")
+        read_mmp(os.path.join(os.path.dirname(_card), f"{_name}.mmp.csv"))
+except InputError as exc:
+    sys.exit(f"ttpace: error: {exc}")
+finally:
+    _rider_log.setLevel(_rider_log_level)
 # Nothing to plan: said in one line here, not as a traceback from the first rule that
 # looks for a card or a course.
 if not RIDERS:
