@@ -13,6 +13,20 @@
 # reports give it: the realistic model reduces it to rider height by its
 # wind_height_factor, 0.604; the paper's model takes it as it is), wind_from_deg
 # (meteorological: where the wind blows from), road (dry or wet).
+#
+# An entry is named by its race. To predict a second rider of the same race, name
+# the entry anything else (letters, digits, . _ -) and give the race with `race:`;
+# YAML's merge key shares the day's weather, which is the race's, not the rider's:
+#
+#   flanders2021-men-itt: &flanders2021
+#     rider: ganna
+#     ...
+#   flanders2021-men-itt-walscheid:
+#     <<: *flanders2021
+#     race: flanders2021-men-itt
+#     rider: walscheid
+#     rider_name: Max Walscheid
+#     start_time: {value: "...", source: ...}
 
 tokyo2020-men-itt:
   rider: ganna

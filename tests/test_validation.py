@@ -317,6 +317,98 @@ def test_bad_race_days_are_refused(tmp_path, edit, place, problem):
     assert exc.value.place == place and problem in exc.value.problem
 
 
+def second_rider_days(tmp_path, edit=None):
+    """The Tokyo men's entry and a second rider of that race (an entry named otherwise, with
+    race:), the day shared through YAML's merge key as the race-day file's header shows."""
+    text = (REPO / "data/race-days.yaml").read_text()
+    tokyo = yaml.safe_load(text)["tokyo2020-men-itt"]
+    path = tmp_path / "race-days.yaml"
+    path.write_text(yaml.safe_dump({"tokyo2020-men-itt": tokyo}).replace("tokyo2020-men-itt:", "tokyo2020-men-itt: &t",
+                                                                         1)
+                    + "tokyo2020-men-itt-dennis:\n  <<: *t\n  race: tokyo2020-men-itt\n  rider: dygert\n"
+                    "  rider_name: Rohan Dennis\n")
+    if edit:
+        path.write_text(edit(path.read_text()))
+    return path
+
+
+TWO_RIDERS = pd.DataFrame({"race": ["tokyo2020-men-itt"] * 2, "rider": ["Filippo Ganna", "Rohan Dennis"],
+                           "time_s": [3369.93, 3368.09], "derived": ["yes", "no"]})
+
+
+def test_a_second_rider_of_a_race_is_an_entry_naming_its_race(tmp_path):
+    days = V.read_race_days(second_rider_days(tmp_path), TWO_RIDERS)
+    assert list(days) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dennis"]
+    first, second = days.values()
+    assert (first.entry, first.race, first.rider) == ("tokyo2020-men-itt", "tokyo2020-men-itt", "ganna")
+    assert (second.entry, second.race, second.rider, second.rider_name) == (
+        "tokyo2020-men-itt-dennis", "tokyo2020-men-itt", "dygert", "Rohan Dennis")
+    assert second.quantities == first.quantities and second.date == first.date  # the merge key's day
+
+
+@pytest.mark.parametrize("edit, place, problem", [
+    # An entry not named by its race, without race: the race it names does not exist.
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", ""), "tokyo2020-men-itt-dennis",
+     "'tokyo2020-men-itt-dennis' is not in race-results.csv (an entry not named by its race names it with race:)"),
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: tokyo2021-men-itt\n"), "tokyo2020-men-itt-dennis.race",
+     "unknown race: 'tokyo2021-men-itt' is not in race-results.csv"),
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: 2020\n"), "tokyo2020-men-itt-dennis.race",
+     "must be a race of race-results.csv, got 2020"),
+    (lambda t: t.replace("Rohan Dennis", "Primoz Roglic Jr"), "tokyo2020-men-itt-dennis.rider_name",
+     "'Primoz Roglic Jr' has no result in tokyo2020-men-itt"),
+    # The entry names its tornado figure: a space would make a file name the pipeline refuses.
+    (lambda t: t.replace("tokyo2020-men-itt-dennis:", "tokyo 2020 dennis:"), "tokyo 2020 dennis",
+     "may have only"),
+])
+def test_a_bad_second_rider_entry_is_refused(tmp_path, edit, place, problem):
+    with pytest.raises(InputError) as exc:
+        V.read_race_days(second_rider_days(tmp_path, edit), TWO_RIDERS)
+    assert exc.value.place == place and problem in exc.value.problem, exc.value
+
+
+def test_two_riders_of_one_race_are_validated_apart(tmp_path):
+    """Both entries of one race are predicted, each against its own rider's real time, in the
+    table, the draws, the summary and the tornados; the first entry's draws are those it has
+    alone (each entry's generator is seeded by its name, not by its race)."""
+    courses, fits = tmp_path / "courses", tmp_path / "fits"
+    assert cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o",
+                str(courses / "tokyo2020-men-itt.parquet")]) == 0  # a short road under the race's name
+    for rider in ("ganna", "dygert"):
+        card = REPO / "data" / "riders" / f"{rider}.yaml"
+        fit = fits / f"{rider}.json"
+        assert cli(["fit", str(card.with_suffix(".mmp.csv")), "--card", str(card), "-o", str(fit)]) == 0
+    results = tmp_path / "race-results.csv"
+    TWO_RIDERS.to_csv(results, index=False)
+    models = [V.ModelSpec("default", ph.ModelParams())]
+    opt = OptimizerConfig(levels={"count": 4})
+
+    def run(races):
+        return V.run(second_rider_days(tmp_path), REPO / "data/input-priors.yaml", results, courses, fits,
+                     REPO / "data/riders", races, models, opt, samples=24, seed=5)
+
+    both, alone = run(None), run(["tokyo2020-men-itt"])
+    table = both.table.set_index("entry")
+    assert list(table.index) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dennis"]
+    assert (table["race"] == "tokyo2020-men-itt").all()
+    assert table.loc["tokyo2020-men-itt-dennis", ["rider", "real_s"]].tolist() == ["Rohan Dennis", 3368.09]
+    assert table.loc["tokyo2020-men-itt", ["rider", "real_s"]].tolist() == ["Filippo Ganna", 3369.93]
+    # Dygert's curve on the men's day: a weaker rider, a slower prediction (not the same rows twice).
+    assert table.loc["tokyo2020-men-itt-dennis", "nominal_s"] > table.loc["tokyo2020-men-itt", "nominal_s"]
+    assert set(both.tornados) == set(table.index)
+    assert set(both.summary) - {"settings"} == {"tokyo2020-men-itt/default", "tokyo2020-men-itt-dennis/default"}
+    assert both.summary["tokyo2020-men-itt-dennis/default"]["rider"] == "Rohan Dennis"
+    assert both.draws.groupby("entry").size().to_dict() == {"tokyo2020-men-itt": 24, "tokyo2020-men-itt-dennis": 24}
+    first = both.draws[both.draws["entry"] == "tokyo2020-men-itt"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(first[alone.draws.columns], alone.draws)
+    from ttpace import plots
+
+    fig = plots.validation_intervals(both.table)
+    assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == ["tokyo2020-men-itt\nFilippo Ganna",
+                                                                   "tokyo2020-men-itt\nRohan Dennis"]
+    with pytest.raises(InputError, match="not an entry of the race-day file"):
+        run(["tokyo2020-men-itt-roglic"])
+
+
 def _validate_with_bad_race_days(tmp_path, tornado_dir=None):
     """``ttpace validate`` with a race-day file whose humidity is -5 %: (exit code, its path,
     the output folder)."""

@@ -633,7 +633,8 @@ def build_parser():
     va.add_argument("--courses", required=True, help="folder of gridded courses (results/courses)")
     va.add_argument("--fits", required=True, help="folder of fitted riders")
     va.add_argument("--riders-dir", required=True, help="folder of rider cards")
-    va.add_argument("--races", nargs="*", help="races to validate (default: every race of the race-day file)")
+    va.add_argument("--races", nargs="*", help="entries of the race-day file to validate, by name (default: all; "
+                    "an entry is named by its race, or names it with race:)")
     va.add_argument("--param", action="append", metavar="NAME=VALUE",
                     help="override a parameter of the configured model (repeatable)")
     _add_settings(va)
@@ -643,7 +644,8 @@ def build_parser():
     va.add_argument("--assumptions", help="also write the rider-assumptions table here (path without extension; "
                     "the pipeline's rider-assumptions job writes it apart)")
     va.add_argument("--figure", required=True, help="intervals figure path without extension")
-    va.add_argument("--tornado-dir", required=True, help="folder of the per-race tornado figures")
+    va.add_argument("--tornado-dir", required=True, help="folder of the tornado figures, "
+                    "validation-tornado-ENTRY per race-day entry")
     va.add_argument("--draws", required=True, help="Parquet of every draw (a JSON summary is written beside it)")
     va.set_defaults(func=_validate)
 

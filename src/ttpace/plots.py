@@ -271,21 +271,23 @@ def plan_vs_curve(course, traces: dict, rider: dict, name=""):
 
 
 def validation_intervals(table):
-    """Each race's 5-95 % predicted interval and median, per model, against the real time."""
+    """Each race-day entry's 5-95 % predicted interval and median, per model, against the real time."""
     if table.empty or "real_s" not in table:
         return note(table["note"].iloc[0] if "note" in table and len(table) else "no race validated", "validation")
-    races = list(dict.fromkeys(table["race"]))
+    # One row per race-day entry: two riders of one race are two rows.
+    entries = list(dict.fromkeys(table["entry"]))
     models = list(dict.fromkeys(table["model"]))
-    fig, ax = plt.subplots(figsize=(7.5, 1.2 + 0.9 * len(races)))
+    fig, ax = plt.subplots(figsize=(7.5, 1.2 + 0.9 * len(entries)))
     for j, model in enumerate(models):
         g = table[table["model"] == model]
-        y = np.array([races.index(r) for r in g["race"]]) + (j - (len(models) - 1) / 2) * 0.25
+        y = np.array([entries.index(r) for r in g["entry"]]) + (j - (len(models) - 1) / 2) * 0.25
         rel = lambda col: 100 * (g[col].to_numpy() / g["real_s"].to_numpy() - 1)  # noqa: E731
         ax.errorbar(rel("predicted_s"), y, xerr=[rel("predicted_s") - rel("low_s"), rel("high_s") - rel("predicted_s")],
                     fmt="o", capsize=4, color=f"C{j}", label=f"{model}: median, 5-95 %")
     ax.axvline(0, color="k", lw=1.2, label="real time")
-    ax.set_yticks(range(len(races)))
-    ax.set_yticklabels([f"{r}\n{table[table['race'] == r]['rider'].iloc[0]}" for r in races], fontsize=8)
+    first = table.drop_duplicates("entry").set_index("entry")
+    ax.set_yticks(range(len(entries)))
+    ax.set_yticklabels([f"{first.loc[e, 'race']}\n{first.loc[e, 'rider']}" for e in entries], fontsize=8)
     ax.invert_yaxis()
     ax.set(xlabel="predicted minus real finishing time [% of the real time]",
            title="Predicted intervals against the real times")

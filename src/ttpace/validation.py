@@ -57,6 +57,9 @@ DAY_QUANTITIES = {
 }
 DAY_TEXT = ("start_time", "road")
 DAY_KEYS = {"rider", "rider_name", "course", "date", *DAY_QUANTITIES, *DAY_TEXT}
+#: Optional: ``race``, the race of race-results.csv an entry predicts, when the entry's name is
+#: not that race's (a second rider of one race: ``flanders2021-men-itt-walscheid``).
+DAY_OPTIONAL_KEYS = {"race"}
 QUANTITY_KEYS = {"value", "sd", "low", "high", "source", "assumed"}
 #: Quantiles of the tornado and of the interval.
 LOW_Q, HIGH_Q = 0.05, 0.95
@@ -84,7 +87,8 @@ class Quantity:
 
 @dataclass
 class RaceDay:
-    race: str
+    entry: str  # the race-day file's key: names the entry's figures, draws and rows
+    race: str  # the race of race-results.csv
     rider: str
     rider_name: str
     course: str
@@ -152,43 +156,54 @@ def _quantity(path, race, key, spec) -> Quantity:
 
 
 def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceDay]:
-    """The race-day file, checked; ``results`` (race-results.csv) names the known races."""
+    """The race-day file, checked: entry name -> :class:`RaceDay`; ``results`` (race-results.csv)
+    names the known races and riders.
+
+    An entry is named by its race, or by any name with ``race:`` naming the race (so that two
+    riders of one race can both be predicted)."""
+    from .config import RESULT_NAME, RESULT_NAME_RULE
+
     path = Path(path)
     data = _load_yaml(path)
     known = None if results is None else set(zip(results["race"], results["rider"]))
     out = {}
-    for race, entry in data.items():
+    for key, entry in data.items():
+        name = str(key)
         if not isinstance(entry, dict):
-            raise InputError(path, str(race), "a race is a mapping of keys to values")
-        unknown = sorted(set(entry) - DAY_KEYS)
+            raise InputError(path, name, "a race is a mapping of keys to values")
+        if not RESULT_NAME.fullmatch(name):
+            raise InputError(path, name, f"the entry's name names its figures (validation-tornado-NAME), so it may "
+                             f"have only {RESULT_NAME_RULE}")
+        allowed = DAY_KEYS | DAY_OPTIONAL_KEYS
+        unknown = sorted(set(entry) - allowed)
         if unknown:
-            raise InputError(path, f"{race}.{unknown[0]}", f"unknown key (known: {', '.join(sorted(DAY_KEYS))})")
+            raise InputError(path, f"{name}.{unknown[0]}", f"unknown key (known: {', '.join(sorted(allowed))})")
         missing = sorted(DAY_KEYS - set(entry))
         if missing:
-            raise InputError(path, f"{race}.{missing[0]}", "missing")
+            raise InputError(path, f"{name}.{missing[0]}", "missing")
+        race = entry.get("race", name)
+        race_place = f"{name}.race" if "race" in entry else name
+        if not isinstance(race, str) or not race:
+            raise InputError(path, race_place, f"must be a race of race-results.csv, got {race!r}")
         if known is not None:
             if race not in {r for r, _ in known}:
-                raise InputError(path, str(race), "unknown race: not in race-results.csv")
+                hint = "" if "race" in entry else " (an entry not named by its race names it with race:)"
+                raise InputError(path, race_place, f"unknown race: {race!r} is not in race-results.csv{hint}")
             if (race, entry["rider_name"]) not in known:
-                raise InputError(path, f"{race}.rider_name", f"{entry['rider_name']!r} has no result in this race")
+                raise InputError(path, f"{name}.rider_name",
+                                 f"{entry['rider_name']!r} has no result in {race} (race-results.csv)")
         date = entry["date"]
         if isinstance(date, str):
             try:
                 date = _dt.date.fromisoformat(date)
             except ValueError:
-                raise InputError(path, f"{race}.date", f"not a date (YYYY-MM-DD): {date!r}") from None
+                raise InputError(path, f"{name}.date", f"not a date (YYYY-MM-DD): {date!r}") from None
         if not isinstance(date, _dt.date):
-            raise InputError(path, f"{race}.date", f"not a date (YYYY-MM-DD): {date!r}")
-        quantities = {k: _quantity(path, race, k, entry[k]) for k in (*DAY_QUANTITIES, *DAY_TEXT)}
-        out[str(race)] = RaceDay(str(race), str(entry["rider"]), str(entry["rider_name"]), str(entry["course"]),
-                                 date.isoformat(), quantities)
+            raise InputError(path, f"{name}.date", f"not a date (YYYY-MM-DD): {date!r}")
+        quantities = {k: _quantity(path, name, k, entry[k]) for k in (*DAY_QUANTITIES, *DAY_TEXT)}
+        out[name] = RaceDay(name, race, str(entry["rider"]), str(entry["rider_name"]), str(entry["course"]),
+                            date.isoformat(), quantities)
     return out
-
-
-def races_in_run(race_days_path, courses, riders) -> list[str]:
-    """Races of the race-day file whose course and rider the run has (for the Snakemake rule)."""
-    days = read_race_days(race_days_path)
-    return [r for r, d in days.items() if d.course in courses and d.rider in riders]
 
 
 #: The cornering-grip inputs (one is sampled: physics.cornering_limit_param) and their labels.
@@ -304,9 +319,9 @@ def _day_dist(q: Quantity, key):
 
 @dataclass
 class RaceSetup:
-    """Everything one (race, model) Monte Carlo needs."""
+    """Everything one (race-day entry, model) Monte Carlo needs."""
 
-    race: str
+    entry: str
     day: RaceDay
     course: pd.DataFrame
     segments: pd.DataFrame
@@ -612,10 +627,12 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
     names = list(days) if races is None else list(races)
     for r in names:
         if r not in days:
-            raise InputError(race_days_path, r, "unknown race: not in the race-day file")
+            raise InputError(race_days_path, r, f"unknown race: not an entry of the race-day file (its entries: "
+                             f"{', '.join(days)})")
     rows, all_draws, tornados, summary = [], [], {}, {}
-    for race in names:
-        day = days[race]
+    for entry in names:
+        day = days[entry]
+        race = day.race
         course_path = Path(courses_dir) / f"{day.course}.parquet"
         course, _ = read_course(course_path)
         segments = read_segments(segments_path_for(course_path), course)
@@ -624,16 +641,16 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
         fit = read_fitted(Path(fits_dir) / f"{day.rider}.json")
         real = results[(results["race"] == race) & (results["rider"] == day.rider_name)]
         t_real = float(real["time_s"].iloc[0])
-        tornados[race] = []
+        tornados[entry] = []
         for spec in models:
-            setup = RaceSetup(race, day, course, segments, card, mmp, fit, day_params(spec.params, day))
-            # One generator per race and model, from the seed and their names: a race's draws do not
-            # depend on which other races are in the run.
-            rng = np.random.default_rng([seed, zlib.crc32(race.encode()), zlib.crc32(spec.name.encode())])
+            setup = RaceSetup(entry, day, course, segments, card, mmp, fit, day_params(spec.params, day))
+            # One generator per entry and model, from the seed and their names: an entry's draws do
+            # not depend on which other entries are in the run.
+            rng = np.random.default_rng([seed, zlib.crc32(entry.encode()), zlib.crc32(spec.name.encode())])
             res = predict(setup, priors, opt, samples, rng, reoptimise_check)
             inside = bool(res["low_s"] <= t_real <= res["high_s"])
             rows.append({
-                "race": race, "rider": day.rider_name, "course": day.course, "model": spec.name,
+                "entry": entry, "race": race, "rider": day.rider_name, "course": day.course, "model": spec.name,
                 "real_s": t_real, "predicted_s": res["median_s"], "low_s": res["low_s"], "high_s": res["high_s"],
                 "inside": inside, "nominal_s": res["nominal_s"],
                 "error_pct": 100 * (res["median_s"] / t_real - 1),
@@ -646,17 +663,19 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
             d = res.pop("draws")
             d.insert(0, "model", spec.name)
             d.insert(0, "race", race)
+            d.insert(0, "entry", entry)
             all_draws.append(d)
             tor = res.pop("tornado")
             tor.insert(0, "model", spec.name)
-            tornados[race].append(tor)
+            tornados[entry].append(tor)
             if not inside:
                 reach = inputs_to_reach(tor, setup.inputs, res["nominal_s"], t_real)
                 res["inputs_to_reach_real_time"] = reach.to_dict("records")
-            summary[f"{race}/{spec.name}"] = {**res, "real_s": t_real, "inside": inside,
-                                              "model_params": {k: v for k, v in vars(setup.params).items()},
-                                              "tornado": tor.drop(columns="why").to_dict("records")}
-        tornados[race] = pd.concat(tornados[race], ignore_index=True)
+            summary[f"{entry}/{spec.name}"] = {**res, "race": race, "rider": day.rider_name, "real_s": t_real,
+                                               "inside": inside,
+                                               "model_params": {k: v for k, v in vars(setup.params).items()},
+                                               "tornado": tor.drop(columns="why").to_dict("records")}
+        tornados[entry] = pd.concat(tornados[entry], ignore_index=True)
     draws = pd.concat(all_draws, ignore_index=True) if all_draws else pd.DataFrame()
     summary["settings"] = {"samples": samples, "seed": seed, "reoptimise_check": reoptimise_check,
                            "optimiser": opt.model_dump(), "models": [m.name for m in models],

@@ -101,16 +101,17 @@ rule studies_tables:
         "ttpace studies-tables {input} --outdir results/report/tables > {log} 2>&1"
 
 
-# Validation: the races of the race-day file whose course and rider are in the run
-# (config/ci.yaml adds the real courses of ../shared/data to tracks_dirs), each a
-# Monte Carlo over its uncertain inputs, with the configured model and the paper's.
+# Validation: the entries of the race-day file (a race and its rider) whose course and
+# rider are in the run (config/ci.yaml adds the real courses of ../shared/data to
+# tracks_dirs), each a Monte Carlo over its uncertain inputs, with the configured model
+# and the paper's.
 VALIDATION = config["validation"]
 VALIDATION_DAYS = {
-    race: day
-    for race, day in read_race_days(VALIDATION["race_days"]).items()
+    entry: day
+    for entry, day in read_race_days(VALIDATION["race_days"]).items()
     if day.course in COURSE_FILES and day.rider in RIDER_CARDS
 }
-VALIDATION_RACES = list(VALIDATION_DAYS)
+VALIDATION_ENTRIES = list(VALIDATION_DAYS)
 VALIDATION_RIDERS = sorted({d.rider for d in VALIDATION_DAYS.values()})
 VALIDATION_COURSES = sorted({d.course for d in VALIDATION_DAYS.values()})
 RACE_RESULTS = os.path.join(SHARED_DATA, "results", "race-results.csv")
@@ -171,8 +172,8 @@ rule validation:
         ),
         tornado=report(
             expand(
-                "results/report/figures/validation-tornado-{race}.{ext}",
-                race=VALIDATION_RACES,
+                "results/report/figures/validation-tornado-{entry}.{ext}",
+                entry=VALIDATION_ENTRIES,
                 ext=["png", "svg"],
             ),
             caption="../report/validation.rst",
@@ -197,7 +198,7 @@ rule validation:
         riders_dir=lambda w, input: (
             os.path.dirname(input.cards[0]) if input.cards else config["riders_dir"]
         ),
-        races=" ".join(VALIDATION_RACES),
+        races=" ".join(VALIDATION_ENTRIES),
         settings=settings("model", "optimizer", "validation"),
     shell:
         "NUMBA_NUM_THREADS={threads} ttpace validate --results '{input.results}'"
