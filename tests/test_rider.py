@@ -146,6 +146,11 @@ def test_curve_comments_are_whole_lines(tmp_path):
     assert curve["source"].tolist() == ["https://a.example/p#fig-2", "quoted, with # too"]
     assert curve["row"].tolist() == ["line 4", "line 7"]
     assert curve["power_w"].tolist() == [500.0, 380.0]
+    # A spreadsheet's export: a byte-order mark and CRLF line ends (pandas dropped the mark;
+    # the file read as text must too, or its header is not "duration_s").
+    f.write_bytes(b"\xef\xbb\xbf# bests\r\nduration_s,power_w\r\n60,500\r\n1200,38O\r\n")
+    with pytest.raises(R.InputError, match="line 4, column power_w: must be a positive number, got '38O'"):
+        R.read_mmp(f)
 
 
 # ------------------------------------------------------------- rides -> MMP

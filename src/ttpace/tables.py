@@ -41,7 +41,7 @@ def _parse_csv(path, what, source, read_csv_kwargs):
     """``source`` parsed as CSV, or with None the text of ``path``; failures name ``path``."""
     try:
         if source is None:
-            return path.read_text(encoding="utf-8")
+            return path.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is no text
         return pd.read_csv(source, dtype=str, keep_default_na=False, **read_csv_kwargs)
     except FileNotFoundError:
         raise InputError(path, "", "no such file") from None
