@@ -366,7 +366,7 @@ def test_a_bad_second_rider_entry_is_refused(tmp_path, edit, place, problem):
     assert exc.value.place == place and problem in exc.value.problem, exc.value
 
 
-def test_two_riders_of_one_race_are_validated_apart(tmp_path):
+def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
     """Both entries of one race are predicted, each against its own rider's real time, in the
     table, the draws, the summary and the tornados; the first entry's draws are those it has
     alone (each entry's generator is seeded by its name, not by its race)."""
@@ -407,6 +407,23 @@ def test_two_riders_of_one_race_are_validated_apart(tmp_path):
                                                                    "tokyo2020-men-itt\nRohan Dennis"]
     with pytest.raises(InputError, match="not an entry of the race-day file"):
         run(["tokyo2020-men-itt-roglic"])
+    # The command: a tornado per entry, titled by race and rider (the entry's name said neither
+    # rider of the shipped entries).
+    titles, tornado = [], plots.tornado
+    monkeypatch.setattr(plots, "tornado", lambda df, title: titles.append(title) or tornado(df, title))
+    out = tmp_path / "out"
+    assert cli(["validate", "--results", str(results), "--race-days", str(second_rider_days(tmp_path)),
+                "--priors", str(REPO / "data/input-priors.yaml"), "--courses", str(courses), "--fits", str(fits),
+                "--riders-dir", str(REPO / "data/riders"), "--samples", "8",
+                "--settings", '{"optimizer": {"levels": {"count": 4}}}',
+                "--table", str(out / "v"), "--figure", str(out / "f"), "--tornado-dir", str(out),
+                "--draws", str(out / "d.parquet")]) == 0
+    assert titles == ["tokyo2020-men-itt, Filippo Ganna", "tokyo2020-men-itt, Rohan Dennis"]
+    assert {p.name for p in out.glob("validation-tornado-*.png")} == {
+        "validation-tornado-tokyo2020-men-itt.png", "validation-tornado-tokyo2020-men-itt-dennis.png"}
+    table = pd.read_csv(out / "v.csv")  # the configured model's and the paper's
+    entries = ("tokyo2020-men-itt", "tokyo2020-men-itt-dennis")
+    assert list(zip(table["entry"], table["model"])) == [(e, m) for e in entries for m in ("default", "paper")]
 
 
 def _validate_with_bad_race_days(tmp_path, tornado_dir=None):

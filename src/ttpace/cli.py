@@ -356,9 +356,13 @@ def _validate(args):
     write_parquet(res.draws, Path(args.draws), meta)
     write_json(res.summary, Path(args.draws).with_suffix(".json"))
     plots.save(plots.validation_intervals(res.table), Path(args.figure))
-    for race in args.races if args.races is not None else list(res.tornados):
-        fig = plots.tornado(res.tornados[race], race) if race in res.tornados else plots.note(res.note, race)
-        plots.save(fig, Path(args.tornado_dir) / f"validation-tornado-{race}")
+    # Titled by race and rider: two riders of one race are two entries, two figures.
+    who = {} if res.table.empty or "entry" not in res.table else \
+        {r.entry: f"{r.race}, {r.rider}" for r in res.table.drop_duplicates("entry").itertuples()}
+    for entry in args.races if args.races is not None else list(res.tornados):
+        fig = plots.tornado(res.tornados[entry], who.get(entry, entry)) if entry in res.tornados else \
+            plots.note(res.note, entry)
+        plots.save(fig, Path(args.tornado_dir) / f"validation-tornado-{entry}")
     print(res.note or res.table.to_string(index=False))
 
 
@@ -437,8 +441,9 @@ def _option(p, option, key, type=None, metavar=None, **kw):
 
 
 def _add_settings(p, weather=False):
-    p.add_argument("--settings", metavar="CONFIG", help="config.yaml (or any part of it, YAML or JSON text) "
-                   "whose values replace the defaults; options given here win over it")
+    p.add_argument("--settings", metavar="CONFIG", help="a config file (config.yaml, or a YAML or JSON file with "
+                   "any part of it) or JSON text starting with { whose values replace the defaults; options given "
+                   "here win over it")
     if weather:
         p.add_argument("--weather", metavar="NAME", help="weather scenario of the config (its wind, rain and air)")
 

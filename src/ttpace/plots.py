@@ -295,8 +295,9 @@ def validation_intervals(table):
     return fig
 
 
-def tornado(df, race):
-    """One-at-a-time sensitivity: each input at its 5 % and 95 % points, the others nominal."""
+def tornado(df, title):
+    """One-at-a-time sensitivity: each input at its 5 % and 95 % points, the others nominal; ``title``
+    names the race and rider."""
     models = list(dict.fromkeys(df["model"]))
     fig, axes = plt.subplots(1, len(models), figsize=(6.5 * len(models), 0.8 + 0.32 * df.groupby("model").size().max()),
                              squeeze=False)
@@ -308,7 +309,7 @@ def tornado(df, race):
         ax.set_yticks(y)
         ax.set_yticklabels(g["label"], fontsize=8)
         ax.axvline(0, color="k", lw=0.8)
-        ax.set(xlabel="finishing time minus nominal [s]", title=f"{race}: {model}")
+        ax.set(xlabel="finishing time minus nominal [s]", title=f"{title}: {model}")
         ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     return fig
