@@ -345,6 +345,43 @@ def test_snakemake_dry_run_names_riders_and_courses_that_cannot_run(tmp_path):
     assert errors[0].startswith(f"ttpace: error: {tracks / 'my race.gpx'}: the course's name 'my race'"), errors
 
 
+def test_snakemake_dry_run_checks_the_race_days_against_the_results(tmp_path, shared_data):
+    """With the reference data there, a race-day entry's slip is said by the dry run: a race:
+    that is no race, or a card of another rider, failed the validation job after every course
+    and fit; a course found nowhere left the entry out without a word."""
+    snakemake = Path(sys.executable).parent / "snakemake"
+    shipped = (REPO / "data" / "race-days.yaml").read_text()
+    days = tmp_path / "race-days.yaml"
+
+    def dry_run(text):
+        days.write_text(text)
+        proc = subprocess.run([str(snakemake), "-n", "-q", "--directory", str(REPO), "--snakefile",
+                               str(REPO / "Snakefile"), "--config", f"validation={{race_days: {days}}}"],
+                              capture_output=True, text=True,
+                              env={**os.environ, "TTPACE_SHARED_DATA": str(shared_data)})
+        return proc, [line for line in proc.stderr.splitlines() if line.startswith("ttpace: ")]
+
+    second = ("\nflanders2021-men-itt-dygert:\n  <<: *flanders\n  race: flanders2021-men-it\n  rider: dygert\n"
+              "  rider_name: Chloe Dygert\n")
+    text = shipped.replace("\nflanders2021-men-itt:", "\nflanders2021-men-itt: &flanders") + second
+    proc, said = dry_run(text)
+    assert proc.returncode != 0 and said == [
+        f"ttpace: error: {days}: flanders2021-men-itt-dygert.race: unknown race: 'flanders2021-men-it' is not in "
+        "race-results.csv"], proc.stderr
+    proc, said = dry_run(text.replace("race: flanders2021-men-it\n", "race: flanders2021-men-itt\n"))
+    assert proc.returncode != 0 and said == [
+        f"ttpace: error: {days}: flanders2021-men-itt-dygert.rider_name: 'Chloe Dygert' has no result in "
+        "flanders2021-men-itt (race-results.csv)"], proc.stderr
+    proc, said = dry_run(shipped.replace("rider_name: Chloe Dygert", "rider_name: Annemiek van Vleuten"))
+    assert proc.returncode != 0 and said == [
+        f"ttpace: error: {days}: tokyo2020-women-itt.rider: the card dygert.yaml is Chloe Dygert's, but the entry "
+        "predicts Annemiek van Vleuten (rider_name): set rider: to that rider's card"], proc.stderr
+    proc, said = dry_run(shipped.replace("course: tokyo2020-women-itt", "course: tokyo2020-woman-itt"))
+    assert proc.returncode == 0 and said == [
+        f"ttpace: warning: {days}: tokyo2020-women-itt: left out of the validation: course 'tokyo2020-woman-itt' is "
+        f"not a course of data/tracks, {shared_data / 'courses'}"], proc.stderr
+
+
 def test_snakemake_dry_run_takes_a_nested_config_number():
     """Snakemake reads a nested ``--config`` value with YAML's base loader, every number as
     text: the typed configuration must take it as the number it reads as."""

@@ -325,45 +325,90 @@ def second_rider_days(tmp_path, edit=None):
     path = tmp_path / "race-days.yaml"
     path.write_text(yaml.safe_dump({"tokyo2020-men-itt": tokyo}).replace("tokyo2020-men-itt:", "tokyo2020-men-itt: &t",
                                                                          1)
-                    + "tokyo2020-men-itt-dennis:\n  <<: *t\n  race: tokyo2020-men-itt\n  rider: dygert\n"
-                    "  rider_name: Rohan Dennis\n")
+                    + "tokyo2020-men-itt-dygert:\n  <<: *t\n  race: tokyo2020-men-itt\n  rider: dygert\n"
+                    "  rider_name: Chloe Dygert\n")
     if edit:
         path.write_text(edit(path.read_text()))
     return path
 
 
-TWO_RIDERS = pd.DataFrame({"race": ["tokyo2020-men-itt"] * 2, "rider": ["Filippo Ganna", "Rohan Dennis"],
-                           "time_s": [3369.93, 3368.09], "derived": ["yes", "no"]})
+#: Ganna and a second rider of his race: Dygert (whose card and curve are shipped) with a time
+#: made up for the test, results as race-results.csv writes them.
+TWO_RIDERS = pd.DataFrame({"race": ["tokyo2020-men-itt"] * 2, "rider": ["Filippo Ganna", "Chloe Dygert"],
+                           "time_s": [3369.93, 3800.0], "derived": ["yes", "no"]})
 
 
 def test_a_second_rider_of_a_race_is_an_entry_naming_its_race(tmp_path):
     days = V.read_race_days(second_rider_days(tmp_path), TWO_RIDERS)
-    assert list(days) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dennis"]
+    assert list(days) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dygert"]
     first, second = days.values()
     assert (first.entry, first.race, first.rider) == ("tokyo2020-men-itt", "tokyo2020-men-itt", "ganna")
     assert (second.entry, second.race, second.rider, second.rider_name) == (
-        "tokyo2020-men-itt-dennis", "tokyo2020-men-itt", "dygert", "Rohan Dennis")
+        "tokyo2020-men-itt-dygert", "tokyo2020-men-itt", "dygert", "Chloe Dygert")
     assert second.quantities == first.quantities and second.date == first.date  # the merge key's day
 
 
 @pytest.mark.parametrize("edit, place, problem", [
     # An entry not named by its race, without race: the race it names does not exist.
-    (lambda t: t.replace("  race: tokyo2020-men-itt\n", ""), "tokyo2020-men-itt-dennis",
-     "'tokyo2020-men-itt-dennis' is not in race-results.csv (an entry not named by its race names it with race:)"),
-    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: tokyo2021-men-itt\n"), "tokyo2020-men-itt-dennis.race",
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", ""), "tokyo2020-men-itt-dygert",
+     "'tokyo2020-men-itt-dygert' is not in race-results.csv (an entry not named by its race names it with race:)"),
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: tokyo2021-men-itt\n"), "tokyo2020-men-itt-dygert.race",
      "unknown race: 'tokyo2021-men-itt' is not in race-results.csv"),
-    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: 2020\n"), "tokyo2020-men-itt-dennis.race",
+    (lambda t: t.replace("  race: tokyo2020-men-itt\n", "  race: 2020\n"), "tokyo2020-men-itt-dygert.race",
      "must be a race of race-results.csv, got 2020"),
-    (lambda t: t.replace("Rohan Dennis", "Primoz Roglic Jr"), "tokyo2020-men-itt-dennis.rider_name",
+    (lambda t: t.replace("Chloe Dygert", "Primoz Roglic Jr"), "tokyo2020-men-itt-dygert.rider_name",
      "'Primoz Roglic Jr' has no result in tokyo2020-men-itt"),
+    # Copied and left unrenamed: PyYAML kept the last entry, and the first vanished.
+    (lambda t: t.replace("tokyo2020-men-itt-dygert:", "tokyo2020-men-itt:"),
+     lambda t: f"line {t.splitlines().index('tokyo2020-men-itt:') + 1}, column 1",
+     "not valid YAML (key 'tokyo2020-men-itt' given twice)"),
+    # YAML reads the key yes as True: an entry named "True".
+    (lambda t: t.replace("tokyo2020-men-itt-dygert:", "yes:"), "True", "YAML reads this one as bool: quote it"),
+    (lambda t: t.replace("tokyo2020-men-itt-dygert:", "tokyo2020.dygert:"), "tokyo2020.dygert",
+     "no space or '.'"),
+    (lambda t: t.replace("tokyo2020-men-itt-dygert:", "x" * 65 + ":"), "x" * 65, "at most 64 characters"),
     # The entry names its tornado figure: a space would make a file name the pipeline refuses.
-    (lambda t: t.replace("tokyo2020-men-itt-dennis:", "tokyo 2020 dennis:"), "tokyo 2020 dennis",
+    (lambda t: t.replace("tokyo2020-men-itt-dygert:", "tokyo 2020 dygert:"), "tokyo 2020 dygert",
      "may have only"),
 ])
 def test_a_bad_second_rider_entry_is_refused(tmp_path, edit, place, problem):
+    path = second_rider_days(tmp_path, edit)
     with pytest.raises(InputError) as exc:
-        V.read_race_days(second_rider_days(tmp_path, edit), TWO_RIDERS)
+        V.read_race_days(path, TWO_RIDERS)
+    place = place(path.read_text()) if callable(place) else place
     assert exc.value.place == place and problem in exc.value.problem, exc.value
+
+
+def test_an_entry_races_the_card_of_the_rider_it_predicts(tmp_path):
+    """An entry sharing another's day through <<: inherits its rider: too; with only rider_name
+    changed it validated Ganna's card and curve against Dygert's time."""
+    days = V.read_race_days(second_rider_days(tmp_path, lambda t: t.replace("  rider: dygert\n", "")), TWO_RIDERS)
+    second = days["tokyo2020-men-itt-dygert"]
+    assert second.rider == "ganna"  # what the merge key gave it
+    with pytest.raises(InputError) as exc:
+        V.check_entry_rider("race-days.yaml", second, read_card(REPO / "data/riders/ganna.yaml"))
+    assert str(exc.value) == ("race-days.yaml: tokyo2020-men-itt-dygert.rider: the card ganna.yaml is Filippo Ganna's, "
+                              "but the entry predicts Chloe Dygert (rider_name): set rider: to that rider's card")
+    V.check_entry_rider("race-days.yaml", days["tokyo2020-men-itt"], read_card(REPO / "data/riders/ganna.yaml"))
+    # The results' spelling of a name is not the card's: accents, case and spaces aside.
+    card = replace(read_card(REPO / "data/riders/ganna.yaml"), name="Primož  Roglič")
+    V.check_entry_rider("race-days.yaml", replace(second, rider_name="primoz roglic"), card)
+
+
+def test_races_named_are_entries_of_the_race_day_file_once(tmp_path, monkeypatch):
+    """--races naming no entry, with the reference data absent, wrote a figure for it; named
+    twice, the tornado was written twice (an error after all the draws)."""
+    monkeypatch.delenv("CI", raising=False)
+    out = tmp_path / "out"
+    common = ["--race-days", str(REPO / "data/race-days.yaml"), "--priors", str(REPO / "data/input-priors.yaml"),
+              "--courses", str(tmp_path), "--fits", str(tmp_path), "--riders-dir", str(REPO / "data/riders"),
+              "--table", str(out / "v"), "--figure", str(out / "f"), "--tornado-dir", str(out),
+              "--draws", str(out / "d.parquet")]
+    assert cli(["validate", "--results", "", *common, "--races", "tokyo2020-men-it"]) == 2
+    assert not out.exists()
+    with pytest.raises(InputError, match="an entry named twice"):
+        V._entries_named("race-days.yaml", {"a": None, "b": None}, ["a", "b", "a"])
+    assert V._entries_named("race-days.yaml", {"a": None, "b": None}, None) == ["a", "b"]
 
 
 def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
@@ -388,23 +433,23 @@ def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
 
     both, alone = run(None), run(["tokyo2020-men-itt"])
     table = both.table.set_index("entry")
-    assert list(table.index) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dennis"]
+    assert list(table.index) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dygert"]
     assert (table["race"] == "tokyo2020-men-itt").all()
-    assert table.loc["tokyo2020-men-itt-dennis", ["rider", "real_s"]].tolist() == ["Rohan Dennis", 3368.09]
+    assert table.loc["tokyo2020-men-itt-dygert", ["rider", "real_s"]].tolist() == ["Chloe Dygert", 3800.0]
     assert table.loc["tokyo2020-men-itt", ["rider", "real_s"]].tolist() == ["Filippo Ganna", 3369.93]
     # Dygert's curve on the men's day: a weaker rider, a slower prediction (not the same rows twice).
-    assert table.loc["tokyo2020-men-itt-dennis", "nominal_s"] > table.loc["tokyo2020-men-itt", "nominal_s"]
+    assert table.loc["tokyo2020-men-itt-dygert", "nominal_s"] > table.loc["tokyo2020-men-itt", "nominal_s"]
     assert set(both.tornados) == set(table.index)
-    assert set(both.summary) - {"settings"} == {"tokyo2020-men-itt/default", "tokyo2020-men-itt-dennis/default"}
-    assert both.summary["tokyo2020-men-itt-dennis/default"]["rider"] == "Rohan Dennis"
-    assert both.draws.groupby("entry").size().to_dict() == {"tokyo2020-men-itt": 24, "tokyo2020-men-itt-dennis": 24}
+    assert set(both.summary) - {"settings"} == {"tokyo2020-men-itt/default", "tokyo2020-men-itt-dygert/default"}
+    assert both.summary["tokyo2020-men-itt-dygert/default"]["rider"] == "Chloe Dygert"
+    assert both.draws.groupby("entry").size().to_dict() == {"tokyo2020-men-itt": 24, "tokyo2020-men-itt-dygert": 24}
     first = both.draws[both.draws["entry"] == "tokyo2020-men-itt"].reset_index(drop=True)
     pd.testing.assert_frame_equal(first[alone.draws.columns], alone.draws)
     from ttpace import plots
 
     fig = plots.validation_intervals(both.table)
     assert [t.get_text() for t in fig.axes[0].get_yticklabels()] == ["tokyo2020-men-itt\nFilippo Ganna",
-                                                                   "tokyo2020-men-itt\nRohan Dennis"]
+                                                                   "tokyo2020-men-itt\nChloe Dygert"]
     with pytest.raises(InputError, match="not an entry of the race-day file"):
         run(["tokyo2020-men-itt-roglic"])
     # The command: a tornado per entry, titled by race and rider (the entry's name said neither
@@ -418,11 +463,11 @@ def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
                 "--settings", '{"optimizer": {"levels": {"count": 4}}}',
                 "--table", str(out / "v"), "--figure", str(out / "f"), "--tornado-dir", str(out),
                 "--draws", str(out / "d.parquet")]) == 0
-    assert titles == ["tokyo2020-men-itt, Filippo Ganna", "tokyo2020-men-itt, Rohan Dennis"]
+    assert titles == ["tokyo2020-men-itt, Filippo Ganna", "tokyo2020-men-itt, Chloe Dygert"]
     assert {p.name for p in out.glob("validation-tornado-*.png")} == {
-        "validation-tornado-tokyo2020-men-itt.png", "validation-tornado-tokyo2020-men-itt-dennis.png"}
+        "validation-tornado-tokyo2020-men-itt.png", "validation-tornado-tokyo2020-men-itt-dygert.png"}
     table = pd.read_csv(out / "v.csv")  # the configured model's and the paper's
-    entries = ("tokyo2020-men-itt", "tokyo2020-men-itt-dennis")
+    entries = ("tokyo2020-men-itt", "tokyo2020-men-itt-dygert")
     assert list(zip(table["entry"], table["model"])) == [(e, m) for e in entries for m in ("default", "paper")]
 
 

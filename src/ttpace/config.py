@@ -46,8 +46,12 @@ RANDOM_WIND_MAX_SPEED_MPS = 10.0
 #: What a weather scenario, a rider or a course may be named (each is a file name of the
 #: results): letters (any alphabet), digits, '_', '.' and '-', not starting with '.' or '-';
 #: no space (Snakemake's shell commands split on it).
-RESULT_NAME = re.compile(r"[^\W][\w.-]*")
-RESULT_NAME_RULE = "letters, digits, '_', '.' and '-', not starting with '.' or '-', no space"
+#: A rider's, course's, weather's or race-day entry's name: part of results file names, so no
+#: space, and no '.', which the writers read as the start of an extension (a course "demo.v2"
+#: had its figures written as course-demo.png, and Snakemake waited for course-demo.v2.png);
+#: 64 characters at most, so that a file named by three of them stays within 255 bytes.
+RESULT_NAME = re.compile(r"[^\W][\w-]{0,63}")
+RESULT_NAME_RULE = "letters, digits, '_' and '-', not starting with '-', at most 64 characters, no space or '.'"
 #: Files beside the plans in results/plans/RIDER/COURSE/ that a weather may not be named as.
 RESERVED_WEATHER_NAMES = {"missed-targets"}
 
@@ -358,10 +362,10 @@ class _UniqueKeyLoader(yaml.SafeLoader):
     silently: a card with ``mass_kg`` twice raced the second)."""
 
     def construct_mapping(self, node, deep=False):
-        if any(k.tag == "tag:yaml.org,2002:merge" for k, _ in node.value):
-            return super().construct_mapping(node, deep=deep)  # "<<:" may override what it merges
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # a key given here may override one "<<:" merges: only the mapping's own count
             key = self.construct_object(key_node, deep=deep)
             if not isinstance(key, (str, int, float, bool)):
                 continue  # the base class says what is wrong with a key that is a list or a mapping
@@ -389,8 +393,11 @@ def _nesting_depth(text: str) -> int:
     return deepest
 
 
-def read_yaml(path, what="YAML file"):
-    """A small YAML file: errors (and YAML alias bombs) as one line naming the file and place."""
+def read_yaml(path, what="YAML file", aliases=False):
+    """A small YAML file: errors (and YAML alias bombs) as one line naming the file and place.
+
+    ``aliases``: accept ``&anchor``/``*alias`` (the race-day file shares a race's day between
+    its riders' entries with ``<<: *race``); a card or config refuses them."""
     path = Path(path)
     try:
         text = path.read_bytes()
@@ -408,7 +415,7 @@ def read_yaml(path, what="YAML file"):
         raise InputError(path, "", f"nested too deeply to be a {what} (over {MAX_YAML_DEPTH} levels)")
     try:
         # Aliases let a few lines expand to gigabytes (a "billion laughs"); no card or config needs them.
-        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        for event in [] if aliases else yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
                 raise InputError(path, f"line {event.start_mark.line + 1}", "YAML aliases (*name) are not accepted")
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)

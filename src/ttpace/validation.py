@@ -33,13 +33,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import unicodedata
 import zlib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 from scipy import stats
 
 from . import physics as ph
@@ -96,17 +96,31 @@ class RaceDay:
     quantities: dict  # name -> Quantity
 
 
-def _load_yaml(path):
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise InputError(path, "", "no such file") from None
-    except yaml.YAMLError as exc:
-        raise InputError(path, "", f"not valid YAML ({str(exc).splitlines()[0]})") from None
+def _load_yaml(path, what):
+    """A mapping from a YAML file, read as cards are (one line for any fault, a key given twice
+    refused: PyYAML kept the last, so a copied entry left unrenamed replaced the first)."""
+    from .config import read_yaml
+
+    data = read_yaml(path, what, aliases=True)
     if not isinstance(data, dict):
         raise InputError(path, "", "expected a mapping")
     return data
+
+
+def _person(name) -> str:
+    """A rider's name compared across files: accents, case, spaces and punctuation aside
+    (race-results.csv writes "Primoz Roglic" for Primož Roglič)."""
+    letters = unicodedata.normalize("NFKD", str(name))
+    return "".join(c for c in letters.casefold() if c.isalnum())
+
+
+def check_entry_rider(path, day: RaceDay, card) -> None:
+    """The entry's card is the card of the rider whose time it is compared with: an entry
+    sharing another's day through ``<<:`` inherits its ``rider:`` too, and validated Ganna's
+    curve against Walscheid's time without a word."""
+    if _person(card.name) != _person(day.rider_name):
+        raise InputError(path, f"{day.entry}.rider", f"the card {Path(card.path).name} is {card.name}'s, but the entry "
+                         f"predicts {day.rider_name} (rider_name): set rider: to that rider's card")
 
 
 def _number(path, place, v, what="a number"):
@@ -164,11 +178,14 @@ def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceD
     from .config import RESULT_NAME, RESULT_NAME_RULE
 
     path = Path(path)
-    data = _load_yaml(path)
+    data = _load_yaml(path, "race-day file")
     known = None if results is None else set(zip(results["race"], results["rider"]))
     out = {}
     for key, entry in data.items():
         name = str(key)
+        if not isinstance(key, str):  # yes, ~, 2021: YAML reads them as True, None, a number
+            raise InputError(path, name, f"an entry's name is text, and YAML reads this one as "
+                             f"{type(key).__name__}: quote it")
         if not isinstance(entry, dict):
             raise InputError(path, name, "a race is a mapping of keys to values")
         if not RESULT_NAME.fullmatch(name):
@@ -240,7 +257,7 @@ def _prior(path, place, spec):
 def read_priors(path) -> dict:
     """The input-priors file, checked: ``{"inputs": {...}, "riders": {...}, "path": path}``."""
     path = Path(path)
-    data = _load_yaml(path)
+    data = _load_yaml(path, "priors file")
     inputs = {k: _prior(path, f"inputs.{k}", v) for k, v in (data.get("inputs") or {}).items()}
     needed = {"cda_m2", "crr", "mass_kg", "bike_mass_kg", "drivetrain_efficiency", *GRIP_LABELS}
     missing = sorted(needed - set(inputs))
@@ -602,6 +619,18 @@ def assumptions_table(riders_dir, priors: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _entries_named(path, days: dict, races) -> list[str]:
+    """The entries ``races`` names (all of them for None), each an entry of ``days``, once."""
+    names = list(days) if races is None else list(races)
+    for r in names:
+        if r not in days:
+            raise InputError(path, r, f"unknown race: not an entry of the race-day file (its entries: "
+                             f"{', '.join(days)})")
+    if len(set(names)) < len(names):
+        raise InputError("--races", " ".join(names), "an entry named twice")
+    return names
+
+
 def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_dir, races, models: list[ModelSpec],
         opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0) -> ValidationResult:
     """Validate the races named (all of the race-day file's with a course and rider in the run when None).
@@ -620,15 +649,11 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
             raise InputError(results_csv or "race results", "", "CI=true but the shared reference data is absent")
         where = f" at {results_csv}" if results_csv else ""
         why = f"reference data absent{where}: validation not run (set TTPACE_SHARED_DATA)"
-        read_race_days(race_days_path)  # still checked
+        _entries_named(race_days_path, read_race_days(race_days_path), races)  # still checked
         return ValidationResult(pd.DataFrame({"note": [why]}), pd.DataFrame(), {}, {}, why)
     results = pd.read_csv(results_csv)
     days = read_race_days(race_days_path, results)
-    names = list(days) if races is None else list(races)
-    for r in names:
-        if r not in days:
-            raise InputError(race_days_path, r, f"unknown race: not an entry of the race-day file (its entries: "
-                             f"{', '.join(days)})")
+    names = _entries_named(race_days_path, days, races)
     rows, all_draws, tornados, summary = [], [], {}, {}
     for entry in names:
         day = days[entry]
@@ -637,6 +662,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
         course, _ = read_course(course_path)
         segments = read_segments(segments_path_for(course_path), course)
         card = read_card(Path(riders_dir) / f"{day.rider}.yaml")
+        check_entry_rider(race_days_path, day, card)
         mmp = read_mmp(Path(riders_dir) / f"{day.rider}.mmp.csv")
         fit = read_fitted(Path(fits_dir) / f"{day.rider}.json")
         real = results[(results["race"] == race) & (results["rider"] == day.rider_name)]

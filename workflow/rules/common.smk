@@ -6,12 +6,14 @@ import os
 import re
 import sys
 
+import pandas as pd
+
 from ttpace.config import load as load_config
 from ttpace.course import discover_courses
 from ttpace.errors import InputError
 from ttpace.plans import check_config
 from ttpace.rider import discover_riders, read_card, read_mmp
-from ttpace.validation import read_race_days
+from ttpace.validation import check_entry_rider, read_race_days
 
 # The config is checked once, here, against the typed configuration (the schema in
 # workflow/schemas is generated from it), model overrides included: a bad key or
@@ -142,13 +144,47 @@ for _key in ("race_days", "priors"):  # read by the validation and the assumptio
             f"ttpace: error: config: validation.{_key}: {config['validation'][_key]}:"
             " no such file"
         )
+RACE_RESULTS = os.path.join(SHARED_DATA, "results", "race-results.csv")
+# With the reference data there, an entry's race and rider_name are checked against the
+# results here (a typo in race: passed the dry run and failed the validation job after
+# every course and fit), and its card against the rider it predicts.
+_race_days_path = config["validation"]["race_days"]
 try:
-    _race_days = read_race_days(config["validation"]["race_days"])
+    _race_days = read_race_days(
+        _race_days_path,
+        pd.read_csv(RACE_RESULTS) if os.path.isfile(RACE_RESULTS) else None,
+    )
+    for _day in _race_days.values():
+        if _day.rider in RIDER_CARDS:
+            check_entry_rider(_race_days_path, _day, read_card(RIDER_CARDS[_day.rider]))
 except InputError as exc:
     sys.exit(f"ttpace: error: {exc}")
 for _day in _race_days.values():
     if _day.course not in COURSE_FILES and _day.course in _shared_courses:
         COURSE_FILES[_day.course] = _shared_courses[_day.course]
+    # Left out of the validation, not refused: a run may narrow its riders or courses. But a
+    # name found nowhere is a slip, said here (the entry vanished without a word).
+    _nowhere = [
+        f"{what} {name!r} is not a {what} of {where}"
+        for what, name, found, where in (
+            ("rider", _day.rider, _found_riders, config["riders_dir"]),
+            (
+                "course",
+                _day.course,
+                {**_found_courses, **_shared_courses},
+                ", ".join(
+                    [*config["tracks_dirs"], os.path.join(SHARED_DATA, "courses")]
+                ),
+            ),
+        )
+        if name not in found
+    ]
+    if _nowhere and os.path.isfile(RACE_RESULTS):
+        print(
+            f"ttpace: warning: {_race_days_path}: {_day.entry}: left out of the"
+            f" validation: {'; '.join(_nowhere)}",
+            file=sys.stderr,
+        )
 
 
 def rider_card(wildcards):

@@ -114,7 +114,6 @@ VALIDATION_DAYS = {
 VALIDATION_ENTRIES = list(VALIDATION_DAYS)
 VALIDATION_RIDERS = sorted({d.rider for d in VALIDATION_DAYS.values()})
 VALIDATION_COURSES = sorted({d.course for d in VALIDATION_DAYS.values()})
-RACE_RESULTS = os.path.join(SHARED_DATA, "results", "race-results.csv")
 # Every card and curve in the riders folder: the rider-assumptions table lists them all.
 ALL_RIDER_CARDS = list(_found_riders.values())
 # The cards of the riders validated: the validation job reads only these, so a new card
