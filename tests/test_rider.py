@@ -146,6 +146,12 @@ def test_curve_comments_are_whole_lines(tmp_path):
     assert curve["source"].tolist() == ["https://a.example/p#fig-2", "quoted, with # too"]
     assert curve["row"].tolist() == ["line 4", "line 7"]
     assert curve["power_w"].tolist() == [500.0, 380.0]
+    # A header written with spaces after its commas, as its cells may be; a form feed in a
+    # source is text, not a line end (str.splitlines took it for one, and refused the row).
+    f.write_text(" duration_s, power_w, source\n60, 500, a\f b\n1200, 380, c\n")
+    curve = R.read_mmp(f)
+    assert curve["power_w"].tolist() == [500.0, 380.0] and curve["source"].iloc[0] == " a\f b"
+    assert curve["row"].tolist() == ["line 2", "line 3"]
     # A spreadsheet's export: a byte-order mark and CRLF line ends (pandas dropped the mark;
     # the file read as text must too, or its header is not "duration_s").
     f.write_bytes(b"\xef\xbb\xbf# bests\r\nduration_s,power_w\r\n60,500\r\n1200,38O\r\n")
@@ -227,6 +233,15 @@ CURVES = {
     "nocol": ("seconds,power_w\n60,500\n", "missing column duration_s"),
     # Under comments and a blank line the message names the line a reader finds (it said
     # "row 3", the third line of the comments).
+    # Prose in a source: an unquoted comma made pandas say "line 3" of the text without the
+    # comments (the file's line 5).
+    "comma": ("# bests\n# of a rider\nduration_s,power_w,source\n60,500,a\n1200,380,20 min, published\n",
+              "line 5: 4 cells where the header has 3: a cell with a comma in it goes in double quotes"),
+    "unclosed": ("# bests\nduration_s,power_w,source\n60,500,\"a\n1200,380,b\n",
+                 "line 3: a double quote opens a cell that no quote closes"),
+    "semicolons": ("duration_s;power_w;source\n60;500;a\n", "separated by commas; this header is separated by "
+                   "semicolons?"),
+    "only-comments": ("# bests to come\n\n", "no header: the file has only comments or blank lines"),
     "commented": ("# a rider's published bests\n#\n\nduration_s,power_w,source\n60,500,a\n"
                   "300,4o0,b\n1200,380,c\n", "line 6, column power_w: must be a positive number, got '4o0'"),
 }

@@ -126,9 +126,14 @@ def read_mmp(path) -> pd.DataFrame:
     """
     path = Path(path)
     df = read_text_csv(path, "power-curve CSV", comment_lines=True)
+    df.columns = [str(c).strip() for c in df.columns]  # as the cells are: " power_w" is power_w
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
-            raise InputError(path, "header", f"missing column {col} (a power curve has duration_s, power_w, source)")
+            header = ",".join(df.columns)
+            sep = next((f" separated by {name}?" for ch, name in ((";", "semicolons"), ("\t", "tabs"))
+                        if ch in header), "")
+            raise InputError(path, "header", f"missing column {col} (a power curve has duration_s, power_w, source, "
+                             f"separated by commas{';' if sep else ''}{sep and ' this header is' + sep})")
     if len(df) == 0:
         raise InputError(path, "", "no rows under the header (a power curve has a duration_s, power_w row per "
                          "duration)")

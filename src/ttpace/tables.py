@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -29,12 +30,32 @@ def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.Data
     if not comment_lines:
         return _parse_csv(path, what, path, read_csv_kwargs)
     text = _parse_csv(path, what, None, {})
-    kept = [(n, line) for n, line in enumerate(text.splitlines(), 1)
+    # The line ends CSV has (str.splitlines also splits at a form feed or U+2028 in a cell).
+    kept = [(n, line) for n, line in enumerate(re.split(r"\r\n|\r|\n", text), 1)
             if line.strip() and not line.lstrip().startswith("#")]
-    df = _parse_csv(path, what, io.StringIO("\n".join(line for _, line in kept)), read_csv_kwargs)
+    try:
+        df = pd.read_csv(io.StringIO("\n".join(line for _, line in kept)), dtype=str, keep_default_na=False,
+                         **read_csv_kwargs)
+    except pd.errors.EmptyDataError:
+        raise InputError(path, "", f"no header: the file has only comments or blank lines (a {what} starts with "
+                         "its header line)") from None
+    except pd.errors.ParserError as exc:
+        raise _parser_error_at_line(path, str(exc), kept) from None
     if len(df) + 1 == len(kept):
         df.attrs["line"] = [n for n, _ in kept[1:]]
     return df
+
+
+def _parser_error_at_line(path, message, kept) -> InputError:
+    """pandas' message on the text without comments, said of the file's own line."""
+    fields = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", message)
+    if fields and int(fields[2]) <= len(kept):
+        return InputError(path, f"line {kept[int(fields[2]) - 1][0]}", f"{fields[3]} cells where the header has "
+                          f"{fields[1]}: a cell with a comma in it goes in double quotes (\"...\")")
+    quote = re.search(r"EOF inside string starting at row (\d+)", message)
+    if quote and int(quote[1]) < len(kept):
+        return InputError(path, f"line {kept[int(quote[1])][0]}", "a double quote opens a cell that no quote closes")
+    return InputError(path, "", f"not a readable CSV ({message.strip().splitlines()[0]})")
 
 
 def _parse_csv(path, what, source, read_csv_kwargs):
