@@ -15,20 +15,24 @@
 # (meteorological: where the wind blows from), road (dry or wet).
 #
 # An entry is named by its race. To predict a second rider of the same race, name
-# the entry anything else (letters, digits, . _ -) and give the race with `race:`;
-# YAML's merge key shares the day's weather, which is the race's, not the rider's:
+# the entry anything else (letters, digits, _ and -) and give the race with `race:`;
+# YAML's merge key shares the day's weather, which is the race's, not the rider's
+# (each entry below carries its name as an anchor, &NAME, to merge from):
 #
-#   flanders2021-men-itt: &flanders2021
+#   flanders2021-men-itt: &flanders2021-men-itt
 #     rider: ganna
 #     ...
 #   flanders2021-men-itt-walscheid:
-#     <<: *flanders2021
+#     <<: *flanders2021-men-itt
 #     race: flanders2021-men-itt
 #     rider: walscheid
 #     rider_name: Max Walscheid
 #     start_time: {value: "...", source: ...}
+#
+# rider: and rider_name: are merged too unless given: the entry's card must be the card of
+# the rider it predicts (its name:, accents and case aside), or the dry run stops.
 
-tokyo2020-men-itt:
+tokyo2020-men-itt: &tokyo2020-men-itt
   rider: ganna
   rider_name: Filippo Ganna
   course: tokyo2020-men-itt
@@ -76,7 +80,7 @@ tokyo2020-men-itt:
       with Tropical Storm Nepartak" (Cyclingnews men's live report,
       https://www.cyclingnews.com/races/olympic-games-2021/men-s-individual-time-trial/live-report/)
 
-tokyo2020-women-itt:
+tokyo2020-women-itt: &tokyo2020-women-itt
   rider: dygert
   rider_name: Chloe Dygert
   course: tokyo2020-women-itt
@@ -116,7 +120,7 @@ tokyo2020-women-itt:
       the women "look likely to escape any threat of rain", forecast for late
       afternoon (Cyclingnews live report); no rain was reported during the race
 
-flanders2021-men-itt:
+flanders2021-men-itt: &flanders2021-men-itt
   rider: ganna
   rider_name: Filippo Ganna
   course: flanders2021-men-itt

@@ -361,9 +361,9 @@ def test_snakemake_dry_run_checks_the_race_days_against_the_results(tmp_path, sh
                               env={**os.environ, "TTPACE_SHARED_DATA": str(shared_data)})
         return proc, [line for line in proc.stderr.splitlines() if line.startswith("ttpace: ")]
 
-    second = ("\nflanders2021-men-itt-dygert:\n  <<: *flanders\n  race: flanders2021-men-it\n  rider: dygert\n"
-              "  rider_name: Chloe Dygert\n")
-    text = shipped.replace("\nflanders2021-men-itt:", "\nflanders2021-men-itt: &flanders") + second
+    # As the file's header shows: the shipped entry's anchor merged into a second rider's.
+    text = shipped + ("\nflanders2021-men-itt-dygert:\n  <<: *flanders2021-men-itt\n  race: flanders2021-men-it\n"
+                      "  rider: dygert\n  rider_name: Chloe Dygert\n")
     proc, said = dry_run(text)
     assert proc.returncode != 0 and said == [
         f"ttpace: error: {days}: flanders2021-men-itt-dygert.race: unknown race: 'flanders2021-men-it' is not in "

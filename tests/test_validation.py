@@ -452,6 +452,21 @@ def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
                                                                    "tokyo2020-men-itt\nChloe Dygert"]
     with pytest.raises(InputError, match="not an entry of the race-day file"):
         run(["tokyo2020-men-itt-roglic"])
+    # With the race's official distance, a course of another length is not its course.
+    from ttpace.course import read_course
+
+    grid = read_course(courses / "tokyo2020-men-itt.parquet")[0]
+    length_km = float(grid["distance_m"].iloc[-1]) / 1000
+    for official_km, refused in ((length_km / 1.049, False), (length_km / 1.051, True), (44.2, True)):
+        TWO_RIDERS.assign(distance_km=official_km).to_csv(results, index=False)
+        if refused:
+            with pytest.raises(InputError, match=f"tokyo2020-men-itt.course: tokyo2020-men-itt is {length_km:.1f} km, "
+                               f"but tokyo2020-men-itt was {official_km:g} km"):
+                run(["tokyo2020-men-itt"])
+        else:
+            day = V.read_race_days(second_rider_days(tmp_path))["tokyo2020-men-itt"]
+            V.check_course_is_the_race("race-days.yaml", day, grid, pd.read_csv(results))
+    TWO_RIDERS.to_csv(results, index=False)
     # The command: a tornado per entry, titled by race and rider (the entry's name said neither
     # rider of the shipped entries).
     titles, tornado = [], plots.tornado
@@ -651,6 +666,10 @@ def test_inputs_to_reach_extrapolates_the_tornado_linearly():
     inputs = [V.Uncertain("x", "x", stats.uniform(1.0, 4.0), 2.0, "test")]
     row = V.inputs_to_reach(tor, inputs, 100.0, 115.0).iloc[0]
     assert row["needed_value"] == pytest.approx(3.5) and row["quantile"] == pytest.approx(0.625)
+    assert row["note"] == ""
+    # 40 s slower needs 6, beyond the uniform's 5: no value of x alone gets there.
+    row = V.inputs_to_reach(tor, inputs, 100.0, 140.0).iloc[0]
+    assert np.isnan(row["needed_value"]) and row["quantile"] == 1.0 and row["note"].startswith("unreachable")
 
 
 def test_a_rider_without_priors_is_named_with_the_priors_file():

@@ -500,7 +500,12 @@ def tornado(setup: RaceSetup, inputs, plan_w, cp_nominal_w, nominal_s):
 def inputs_to_reach(tornado_df: pd.DataFrame, inputs, nominal_s, real_s) -> pd.DataFrame:
     """For a race outside its interval: where each input alone would have to be for the nominal
     prediction to equal the real time, by linear extrapolation of its tornado bar, and how far
-    into its own distribution that is (the quantile; near 0 or 1 is implausible)."""
+    into its own distribution that is (the quantile; near 0 or 1 is implausible).
+
+    Where the line leaves the distribution's range (its quantile is 0 or 1: a uniform's bounds,
+    a cut normal's physical limits), no value of that input alone reaches the real time:
+    ``needed_value`` is NaN (null in the JSON) and ``note`` says so (the line gave a Pmax of
+    -48,763,544 W)."""
     dists = {x.name: x.dist for x in inputs}
     rows = []
     for r in tornado_df.itertuples():
@@ -510,8 +515,11 @@ def inputs_to_reach(tornado_df: pd.DataFrame, inputs, nominal_s, real_s) -> pd.D
             continue
         needed = r.nominal_value + (real_s - nominal_s) / slope
         cdf = getattr(dists.get(r.input), "cdf", None)
-        rows.append({"input": r.input, "nominal_value": r.nominal_value, "needed_value": needed,
-                     "quantile": float(cdf(needed)) if cdf else np.nan})
+        quantile = float(cdf(needed)) if cdf else np.nan
+        outside = quantile in (0.0, 1.0)
+        rows.append({"input": r.input, "nominal_value": r.nominal_value, "needed_value": np.nan if outside else needed,
+                     "quantile": quantile,
+                     "note": "unreachable: past the end of its distribution" if outside else ""})
     return pd.DataFrame(rows)
 
 
@@ -619,6 +627,22 @@ def assumptions_table(riders_dir, priors: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: How far a course's length may be from the race's official distance: GPS tracks of the
+#: validation races are within 0.1 % of it; 5 % is a track of another race.
+COURSE_DISTANCE_TOLERANCE = 0.05
+
+
+def check_course_is_the_race(path, day: RaceDay, course: pd.DataFrame, result: pd.DataFrame) -> None:
+    """The entry's course is about as long as its race was (``distance_km`` of race-results.csv,
+    when given): an entry of one race with ``race:`` naming another compared Flanders'
+    prediction with a Wollongong time."""
+    official_km = pd.to_numeric(result["distance_km"], errors="coerce").iloc[0] if "distance_km" in result else np.nan
+    length_km = float(course["distance_m"].iloc[-1]) / 1000.0
+    if np.isfinite(official_km) and abs(length_km / official_km - 1.0) > COURSE_DISTANCE_TOLERANCE:
+        raise InputError(path, f"{day.entry}.course", f"{day.course} is {length_km:.1f} km, but {day.race} was "
+                         f"{official_km:g} km (race-results.csv): the course of another race?")
+
+
 def _entries_named(path, days: dict, races) -> list[str]:
     """The entries ``races`` names (all of them for None), each an entry of ``days``, once."""
     names = list(days) if races is None else list(races)
@@ -667,6 +691,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
         fit = read_fitted(Path(fits_dir) / f"{day.rider}.json")
         real = results[(results["race"] == race) & (results["rider"] == day.rider_name)]
         t_real = float(real["time_s"].iloc[0])
+        check_course_is_the_race(race_days_path, day, course, real)
         tornados[entry] = []
         for spec in models:
             setup = RaceSetup(entry, day, course, segments, card, mmp, fit, day_params(spec.params, day))
