@@ -241,6 +241,9 @@ CURVES = {
                  "line 3: a double quote opens a cell that no quote closes"),
     "semicolons": ("duration_s;power_w;source\n60;500;a\n", "separated by commas; this header is separated by "
                    "semicolons?"),
+    "power-twice": ("duration_s,power_w,power_w\n60,500,480\n", "header: column power_w given twice"),
+    "latin-1": ("# ok\nduration_s,power_w,source\n60,500,Chlo\xe9\n".encode("latin-1"),
+                "line 3: not UTF-8 text"),
     "only-comments": ("# bests to come\n\n", "no header: the file has only comments or blank lines"),
     "commented": ("# a rider's published bests\n#\n\nduration_s,power_w,source\n60,500,a\n"
                   "300,4o0,b\n1200,380,c\n", "line 6, column power_w: must be a positive number, got '4o0'"),
@@ -251,7 +254,7 @@ CURVES = {
 def test_bad_curves(tmp_path, capsys, case):
     text, expected = CURVES[case]
     f = tmp_path / f"{case}.mmp.csv"
-    f.write_text(text)
+    f.write_bytes(text) if isinstance(text, bytes) else f.write_text(text)
     (tmp_path / f"{case}.yaml").write_text("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\n"
                                             "fit: {fixed: {a_w: 20}}\n")
     out = tmp_path / "out.json"

@@ -435,7 +435,8 @@ def test_two_riders_of_one_race_are_validated_apart(tmp_path, monkeypatch):
     table = both.table.set_index("entry")
     assert list(table.index) == ["tokyo2020-men-itt", "tokyo2020-men-itt-dygert"]
     assert (table["race"] == "tokyo2020-men-itt").all()
-    assert table.loc["tokyo2020-men-itt-dygert", ["rider", "real_s"]].tolist() == ["Chloe Dygert", 3800.0]
+    assert table.loc["tokyo2020-men-itt-dygert", ["rider", "card", "real_s"]].tolist() == ["Chloe Dygert", "dygert",
+                                                                                          3800.0]
     assert table.loc["tokyo2020-men-itt", ["rider", "real_s"]].tolist() == ["Filippo Ganna", 3369.93]
     # Dygert's curve on the men's day: a weaker rider, a slower prediction (not the same rows twice).
     assert table.loc["tokyo2020-men-itt-dygert", "nominal_s"] > table.loc["tokyo2020-men-itt", "nominal_s"]

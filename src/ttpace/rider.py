@@ -127,6 +127,9 @@ def read_mmp(path) -> pd.DataFrame:
     path = Path(path)
     df = read_text_csv(path, "power-curve CSV", comment_lines=True)
     df.columns = [str(c).strip() for c in df.columns]  # as the cells are: " power_w" is power_w
+    twice = [c for c in ("duration_s", "power_w", "source") if f"{c}.1" in df.columns]  # pandas renames a repeat
+    if twice:
+        raise InputError(path, "header", f"column {twice[0]} given twice")
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
             header = ",".join(df.columns)

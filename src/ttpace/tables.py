@@ -62,7 +62,13 @@ def _parse_csv(path, what, source, read_csv_kwargs):
     """``source`` parsed as CSV, or with None the text of ``path``; failures name ``path``."""
     try:
         if source is None:
-            return path.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is no text
+            raw = path.read_bytes()
+            try:
+                return raw.decode("utf-8-sig")  # a spreadsheet's byte-order mark is no text
+            except UnicodeDecodeError as exc:
+                line = raw[:exc.start].count(b"\n") + 1
+                raise InputError(path, f"line {line}", f"not UTF-8 text; a {what} is a text file (saved as "
+                                 "UTF-8)") from None
         return pd.read_csv(source, dtype=str, keep_default_na=False, **read_csv_kwargs)
     except FileNotFoundError:
         raise InputError(path, "", "no such file") from None

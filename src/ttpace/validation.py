@@ -701,7 +701,8 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
             res = predict(setup, priors, opt, samples, rng, reoptimise_check)
             inside = bool(res["low_s"] <= t_real <= res["high_s"])
             rows.append({
-                "entry": entry, "race": race, "rider": day.rider_name, "course": day.course, "model": spec.name,
+                "entry": entry, "race": race, "rider": day.rider_name, "card": day.rider, "course": day.course,
+                "model": spec.name,
                 "real_s": t_real, "predicted_s": res["median_s"], "low_s": res["low_s"], "high_s": res["high_s"],
                 "inside": inside, "nominal_s": res["nominal_s"],
                 "error_pct": 100 * (res["median_s"] / t_real - 1),
