@@ -187,7 +187,7 @@ def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceD
             raise InputError(path, name, f"an entry's name is text, and YAML reads this one as "
                              f"{type(key).__name__}: quote it")
         if not isinstance(entry, dict):
-            raise InputError(path, name, "a race is a mapping of keys to values")
+            raise InputError(path, name, "an entry is a mapping of keys to values")
         if not RESULT_NAME.fullmatch(name):
             raise InputError(path, name, f"the entry's name names its figures (validation-tornado-NAME), so it may "
                              f"have only {RESULT_NAME_RULE}")
@@ -657,7 +657,7 @@ def _entries_named(path, days: dict, races) -> list[str]:
 
 def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_dir, races, models: list[ModelSpec],
         opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0) -> ValidationResult:
-    """Validate the races named (all of the race-day file's with a course and rider in the run when None).
+    """Validate the race-day entries named (all of the file's when None).
 
     ``results_csv`` None or absent: the reference data is not there; the result says so (an
     error under CI=true, where its absence is a failure).
