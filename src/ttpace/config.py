@@ -43,13 +43,12 @@ MAX_SEGMENTS = 1000
 RANDOM_WIND_MAX_SPEED_MPS = 10.0
 
 
-#: What a weather scenario, a rider or a course may be named (each is a file name of the
-#: results): letters (any alphabet), digits, '_', '.' and '-', not starting with '.' or '-';
-#: no space (Snakemake's shell commands split on it).
-#: A rider's, course's, weather's or race-day entry's name: part of results file names, so no
-#: space, and no '.', which the writers read as the start of an extension (a course "demo.v2"
-#: had its figures written as course-demo.png, and Snakemake waited for course-demo.v2.png);
-#: 64 characters at most, so that a file named by three of them stays within 255 bytes.
+#: What a weather scenario, a rider, a course or a race-day entry may be named (each is part
+#: of results file names): letters (any alphabet), digits, '_' and '-', not starting with '-';
+#: no space (Snakemake's shell commands split on it), no '.', which the writers read as the
+#: start of an extension (a course "demo.v2" had its figures written as course-demo.png, and
+#: Snakemake waited for course-demo.v2.png); 64 characters at most, so that a file named by
+#: three of them stays within 255 bytes.
 RESULT_NAME = re.compile(r"[^\W][\w-]{0,63}")
 RESULT_NAME_RULE = "letters, digits, '_' and '-', not starting with '-', at most 64 characters, no space or '.'"
 #: Files beside the plans in results/plans/RIDER/COURSE/ that a weather may not be named as.

@@ -108,7 +108,7 @@ rule studies_tables:
 VALIDATION = config["validation"]
 VALIDATION_DAYS = {
     entry: day
-    for entry, day in read_race_days(VALIDATION["race_days"]).items()
+    for entry, day in _race_days.items()  # read and checked in common.smk
     if day.course in COURSE_FILES and day.rider in RIDER_CARDS
 }
 VALIDATION_ENTRIES = list(VALIDATION_DAYS)
