@@ -7,8 +7,9 @@
 # the figure was reported) or `assumed:` (why this value and spread when nothing
 # was reported). Nothing here is fitted to the race being predicted.
 #
-# Keys: rider (card in data/riders), rider_name (as in race-results.csv), course
-# (course name, results/courses/NAME.parquet), date, start_time, temperature_c,
+# Keys: race (optional, below), rider (card in data/riders), rider_name (as in
+# race-results.csv), course (course name, results/courses/NAME.parquet), date,
+# start_time, temperature_c,
 # sea_level_pressure_hpa, relative_humidity_pct, wind_speed_mps (at 10 m, as weather
 # reports give it: the realistic model reduces it to rider height by its
 # wind_height_factor, 0.604; the paper's model takes it as it is), wind_from_deg
