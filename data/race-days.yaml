@@ -1,7 +1,7 @@
 # Race-day conditions of the validation races (read by `ttpace validate`).
 #
-# One entry per race of ../shared/data/results/race-results.csv that is predicted;
-# the real finishing time is read from there, never from here. Every quantity is
+# One entry per race and rider of ../shared/data/results/race-results.csv that is
+# predicted; the real finishing time is read from there, never from here. Every quantity is
 # a mapping with its nominal `value`, its spread (`sd`: a normal distribution,
 # cut to the physical range; or `low`/`high`: uniform) and either `source:` (where
 # the figure was reported) or `assumed:` (why this value and spread when nothing

@@ -126,3 +126,27 @@ def test_bad_config_is_one_line_naming_the_key(change, named):
     with pytest.raises(InputError, match=named) as info:
         check_config(C.load(cfg, "config.yaml"))
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("text, refused", [
+    ("a: 1\nb: 2\na: 3\n", "line 3, column 1: not valid YAML (key 'a' given twice)"),
+    ("- {a: 1, a: 2}\n", "line 1, column 10: not valid YAML (key 'a' given twice)"),
+    # Beside <<: a mapping's own key given twice is refused, one overriding a merged key is not.
+    ("a: &x\n  k: 1\nb:\n  <<: *x\n  j: 3\n  j: 4\n", "line 6, column 3: not valid YAML (key 'j' given twice)"),
+    ("a: &x\n  k: 1\nb:\n  <<: *x\n  k: 3\n", None),
+    # A merged mapping that merges in turn: PyYAML flattens it in place, and a check made while
+    # constructing saw its merged key twice.
+    ("a: &a {x: 1}\nb: {inner: &in {<<: *a, x: 2}}\nc: {<<: *in}\n", None),
+])
+def test_a_key_given_twice_is_refused_and_merges_are_not(tmp_path, text, refused):
+    path = tmp_path / "f.yaml"
+    path.write_text(text)
+    if refused is None:
+        assert C.read_yaml(path, aliases=True) == yaml.safe_load(text)
+    else:
+        with pytest.raises(InputError) as exc:
+            C.read_yaml(path, aliases=True)
+        assert str(exc.value) == f"{path}: {refused}"
+    if "*" in text:  # a card or config refuses aliases altogether
+        with pytest.raises(InputError, match="YAML aliases"):
+            C.read_yaml(path)

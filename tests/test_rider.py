@@ -242,6 +242,16 @@ CURVES = {
     "semicolons": ("duration_s;power_w;source\n60;500;a\n", "separated by commas; this header is separated by "
                    "semicolons?"),
     "power-twice": ("duration_s,power_w,power_w\n60,500,480\n", "header: column power_w given twice"),
+    # With a space pandas does not rename the repeat: two power_w columns, and a traceback.
+    "power-twice-spaced": ("duration_s,power_w, power_w\n60,500,480\n", "header: column power_w given twice"),
+    # A quoted cell spanning lines: pandas counts records, not lines, so no line is named
+    # rather than a wrong one (it said line 3 of a fault on line 6).
+    "multiline-cell": ("# c\nduration_s,power_w,source\n60,400,\"a\nb\"\n1200,300,b,c\n",
+                       "a row has 4 cells where the header has 3"),
+    "multiline-cell-value": ("# c\nduration_s,power_w,source\n60,400,\"a\nb\"\n1200,3x0,b\n",
+                             "data row 2 (under the header), column power_w"),
+    "cr-latin-1": ("# ok\rduration_s,power_w,source\r60,500,a\r1200,380,Chlo\xe9\r".encode("latin-1"),
+                   "line 4: not UTF-8 text"),
     "latin-1": ("# ok\nduration_s,power_w,source\n60,500,Chlo\xe9\n".encode("latin-1"),
                 "line 3: not UTF-8 text"),
     "only-comments": ("# bests to come\n\n", "no header: the file has only comments or blank lines"),

@@ -362,6 +362,9 @@ def test_a_second_rider_of_a_race_is_an_entry_naming_its_race(tmp_path):
     (lambda t: t.replace("tokyo2020-men-itt-dygert:", "tokyo2020-men-itt:"),
      lambda t: f"line {t.splitlines().index('tokyo2020-men-itt:') + 1}, column 1",
      "not valid YAML (key 'tokyo2020-men-itt' given twice)"),
+    # Copied and renamed: the same rider of the same race twice, two rows of one prediction.
+    (lambda t: t.replace("  rider: dygert\n  rider_name: Chloe Dygert\n", ""), "tokyo2020-men-itt-dygert",
+     "predicts Filippo Ganna in tokyo2020-men-itt, as entry tokyo2020-men-itt does"),
     # YAML reads the key yes as True: an entry named "True".
     (lambda t: t.replace("tokyo2020-men-itt-dygert:", "yes:"), "True", "YAML reads this one as bool: quote it"),
     (lambda t: t.replace("tokyo2020-men-itt-dygert:", "tokyo2020.dygert:"), "tokyo2020.dygert",
@@ -390,9 +393,16 @@ def test_an_entry_races_the_card_of_the_rider_it_predicts(tmp_path):
     assert str(exc.value) == ("race-days.yaml: tokyo2020-men-itt-dygert.rider: the card ganna.yaml is Filippo Ganna's, "
                               "but the entry predicts Chloe Dygert (rider_name): set rider: to that rider's card")
     V.check_entry_rider("race-days.yaml", days["tokyo2020-men-itt"], read_card(REPO / "data/riders/ganna.yaml"))
-    # The results' spelling of a name is not the card's: accents, case and spaces aside.
-    card = replace(read_card(REPO / "data/riders/ganna.yaml"), name="Primož  Roglič")
-    V.check_entry_rider("race-days.yaml", replace(second, rider_name="primoz roglic"), card)
+    # The results' spelling of a name is not the card's: accents, case and spaces aside, and
+    # letters with no accent to drop written as race results write them.
+    for on_card, in_results in (("Primož  Roglič", "primoz roglic"), ("Søren Wærenskjold", "Soren Waerenskjold"),
+                                ("Łukasz Wiśniowski", "Lukasz Wisniowski")):
+        card = replace(read_card(REPO / "data/riders/ganna.yaml"), name=on_card)
+        V.check_entry_rider("race-days.yaml", replace(second, rider_name=in_results), card)
+    # A name in another script is compared as written (it was not reduced to nothing).
+    card = replace(read_card(REPO / "data/riders/ganna.yaml"), name="Иван Петров")
+    with pytest.raises(InputError):
+        V.check_entry_rider("race-days.yaml", replace(second, rider_name="Пётр Иванов"), card)
 
 
 def test_races_named_are_entries_of_the_race_day_file_once(tmp_path, monkeypatch):
@@ -671,6 +681,10 @@ def test_inputs_to_reach_extrapolates_the_tornado_linearly():
     # 40 s slower needs 6, beyond the uniform's 5: no value of x alone gets there.
     row = V.inputs_to_reach(tor, inputs, 100.0, 140.0).iloc[0]
     assert np.isnan(row["needed_value"]) and row["quantile"] == 1.0 and row["note"].startswith("unreachable")
+    # A normal has no end: 12 sd out (its cdf rounds to 1.0) is implausible, not unreachable.
+    normal = [V.Uncertain("x", "x", stats.norm(2.0, 0.1), 2.0, "test")]
+    row = V.inputs_to_reach(tor, normal, 100.0, 100.0 + 10.0 * 1.2).iloc[0]  # needs 2 + 1.2 = 3.2, 12 sd
+    assert row["needed_value"] == pytest.approx(3.2) and row["quantile"] == 1.0 and row["note"] == ""
 
 
 def test_a_rider_without_priors_is_named_with_the_priors_file():

@@ -48,7 +48,8 @@ RANDOM_WIND_MAX_SPEED_MPS = 10.0
 #: no space (Snakemake's shell commands split on it), no '.', which the writers read as the
 #: start of an extension (a course "demo.v2" had its figures written as course-demo.png, and
 #: Snakemake waited for course-demo.v2.png); 64 characters at most, so that a file named by
-#: three of them stays within 255 bytes.
+#: two of them and its kind (missed-targets-RIDER-COURSE.svg) stays within 255 bytes for
+#: names in ASCII (a letter of another alphabet takes two to four bytes).
 RESULT_NAME = re.compile(r"[^\W][\w-]{0,63}")
 RESULT_NAME_RULE = "letters, digits, '_' and '-', not starting with '-', at most 64 characters, no space or '.'"
 #: Files beside the plans in results/plans/RIDER/COURSE/ that a weather may not be named as.
@@ -356,23 +357,33 @@ def load(data: dict | None, source="config") -> Config:
         raise InputError(source, loc, msg) from None
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """The safe loader, refusing a key given twice in one mapping (PyYAML keeps the last one
-    silently: a card with ``mass_kg`` twice raced the second)."""
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
-    def construct_mapping(self, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue  # a key given here may override one "<<:" merges: only the mapping's own count
-            key = self.construct_object(key_node, deep=deep)
-            if not isinstance(key, (str, int, float, bool)):
-                continue  # the base class says what is wrong with a key that is a list or a mapping
-            if key in seen:
-                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} given twice",
-                                                        key_node.start_mark)
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+
+def _refuse_repeated_keys(root) -> None:
+    """A key given twice in one mapping of the composed YAML is an error (PyYAML keeps the last
+    one silently: a card with ``mass_kg`` twice raced the second; a race-day entry copied and
+    left unrenamed replaced the first). Checked on the nodes as written, before any ``<<:``
+    merge is flattened into them (flattening rewrites a merged mapping in place, so a check at
+    construction saw a merged key twice), and only a mapping's own keys: a key given beside
+    ``<<:`` may override one it merges."""
+    stack, seen = [root], set()
+    while stack:
+        node = stack.pop()
+        if node is None or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            own = set()
+            for key, value in node.value:
+                if key.tag != _MERGE_TAG and isinstance(key, yaml.ScalarNode):
+                    if (key.tag, key.value) in own:
+                        raise yaml.constructor.ConstructorError(None, None, f"key {key.value!r} given twice",
+                                                                key.start_mark)
+                    own.add((key.tag, key.value))
+                stack.extend((key, value))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)
 
 
 #: Deepest nesting of brackets a card or config may have; theirs is 4 or 5.
@@ -417,7 +428,8 @@ def read_yaml(path, what="YAML file", aliases=False):
         for event in [] if aliases else yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
                 raise InputError(path, f"line {event.start_mark.line + 1}", "YAML aliases (*name) are not accepted")
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+        _refuse_repeated_keys(yaml.compose(text, Loader=yaml.SafeLoader))
+        return yaml.safe_load(text)
     except RecursionError:  # thousands of nested [ or {: no card or config is built so
         raise InputError(path, "", f"nested too deeply to be a {what}") from None
     except yaml.YAMLError as exc:

@@ -247,7 +247,7 @@ def index_sections(cfg) -> list[tuple[str, str, str, str]]:
          f"{', '.join(f'{n:,}' for n in conv.n)} ({conv.repeats} seeds each, k = {cfg.optimizer.tree.k}) "
          "against DP with refinement."),
         ("Validation", "validation", "", "Predicted against real finishing times on the real courses: "
-         f"{cfg.validation.samples:,} Monte Carlo draws per race and model."),
+         f"{cfg.validation.samples:,} Monte Carlo draws per race, rider and model."),
         ("Race plans", "race-plan-", "", "One page per rider and course, for the top tube: the plan for "
          f"{cfg.report.race_plan_weather} weather, {cfg.model.fatigue} fatigue model."),
     ]

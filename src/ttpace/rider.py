@@ -126,10 +126,12 @@ def read_mmp(path) -> pd.DataFrame:
     """
     path = Path(path)
     df = read_text_csv(path, "power-curve CSV", comment_lines=True)
-    df.columns = [str(c).strip() for c in df.columns]  # as the cells are: " power_w" is power_w
-    twice = [c for c in ("duration_s", "power_w", "source") if f"{c}.1" in df.columns]  # pandas renames a repeat
+    names = [str(c).strip() for c in df.columns]  # as the cells are: " power_w" is power_w
+    # A repeat: pandas renames "power_w,power_w" to power_w.1; "power_w, power_w" is two power_w.
+    twice = [c for c in ("duration_s", "power_w", "source") if names.count(c) > 1 or f"{c}.1" in names]
     if twice:
         raise InputError(path, "header", f"column {twice[0]} given twice")
+    df.columns = names
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
             header = ",".join(df.columns)
@@ -140,9 +142,11 @@ def read_mmp(path) -> pd.DataFrame:
     if len(df) == 0:
         raise InputError(path, "", "no rows under the header (a power curve has a duration_s, power_w row per "
                          "duration)")
-    # Where a message sends the reader: the file's line (under its comments), else the row.
+    # Where a message sends the reader: the file's line (under its comments), else (a quoted
+    # cell spans lines) the row's place under the header.
     lines = df.attrs.get("line")
-    out = pd.DataFrame({"row": [f"line {n}" for n in lines] if lines else [f"row {i + 2}" for i in range(len(df))]})
+    out = pd.DataFrame({"row": [f"line {n}" for n in lines] if lines else
+                        [f"data row {i + 1} (under the header)" for i in range(len(df))]})
     for col in ("duration_s", "power_w"):
         num = pd.to_numeric(df[col].str.strip(), errors="coerce").to_numpy(float)
         bad = ~np.isfinite(num) | (num <= 0)

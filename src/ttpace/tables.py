@@ -33,6 +33,11 @@ def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.Data
     # The line ends CSV has (str.splitlines also splits at a form feed or U+2028 in a cell).
     kept = [(n, line) for n, line in enumerate(re.split(r"\r\n|\r|\n", text), 1)
             if line.strip() and not line.lstrip().startswith("#")]
+    # A quoted cell spanning lines (an odd number of quotes on a line) makes pandas' records
+    # not the lines from there on: past it no line is named rather than a wrong one.
+    odd = [i for i, (_, line) in enumerate(kept) if line.count('"') % 2]
+    one_line_records = not odd
+    trusted = kept[: odd[0] + 1] if odd else kept  # up to the first such line, a record is a line
     try:
         df = pd.read_csv(io.StringIO("\n".join(line for _, line in kept)), dtype=str, keep_default_na=False,
                          **read_csv_kwargs)
@@ -40,21 +45,24 @@ def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.Data
         raise InputError(path, "", f"no header: the file has only comments or blank lines (a {what} starts with "
                          "its header line)") from None
     except pd.errors.ParserError as exc:
-        raise _parser_error_at_line(path, str(exc), kept) from None
-    if len(df) + 1 == len(kept):
+        raise _parser_error_at_line(path, str(exc), trusted) from None
+    if one_line_records and len(df) + 1 == len(kept):
         df.attrs["line"] = [n for n, _ in kept[1:]]
     return df
 
 
 def _parser_error_at_line(path, message, kept) -> InputError:
-    """pandas' message on the text without comments, said of the file's own line."""
+    """pandas' message on the text without comments, said of the file's own line (``kept``:
+    the lines pandas read, with their numbers in the file, as far as each record is one line)."""
     fields = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", message)
-    if fields and int(fields[2]) <= len(kept):
-        return InputError(path, f"line {kept[int(fields[2]) - 1][0]}", f"{fields[3]} cells where the header has "
+    if fields:
+        at = f"line {kept[int(fields[2]) - 1][0]}" if int(fields[2]) <= len(kept) else ""
+        return InputError(path, at, f"{'a row has ' if not at else ''}{fields[3]} cells where the header has "
                           f"{fields[1]}: a cell with a comma in it goes in double quotes (\"...\")")
     quote = re.search(r"EOF inside string starting at row (\d+)", message)
-    if quote and int(quote[1]) < len(kept):
-        return InputError(path, f"line {kept[int(quote[1])][0]}", "a double quote opens a cell that no quote closes")
+    if quote:
+        at = f"line {kept[int(quote[1])][0]}" if int(quote[1]) < len(kept) else ""
+        return InputError(path, at, "a double quote opens a cell that no quote closes")
     return InputError(path, "", f"not a readable CSV ({message.strip().splitlines()[0]})")
 
 
@@ -66,7 +74,7 @@ def _parse_csv(path, what, source, read_csv_kwargs):
             try:
                 return raw.decode("utf-8-sig")  # a spreadsheet's byte-order mark is no text
             except UnicodeDecodeError as exc:
-                line = raw[:exc.start].count(b"\n") + 1
+                line = len(re.findall(rb"\r\n|\r|\n", raw[:exc.start])) + 1
                 raise InputError(path, f"line {line}", f"not UTF-8 text; a {what} is a text file (saved as "
                                  "UTF-8)") from None
         return pd.read_csv(source, dtype=str, keep_default_na=False, **read_csv_kwargs)

@@ -1,6 +1,7 @@
 """Validation: predictions with error bars, against real races.
 
-For each race of ``data/race-days.yaml`` whose course and rider are in the run, and
+For each entry of ``data/race-days.yaml`` (a race and its rider) whose course and rider are
+in the run, and
 for each model compared (the configured one and the paper's), the prediction is a
 Monte Carlo over every uncertain input: the rider's CdA, C_rr, body and bike mass,
 drivetrain efficiency, the race-day air (temperature, pressure, humidity) and wind,
@@ -107,11 +108,17 @@ def _load_yaml(path, what):
     return data
 
 
+#: Letters that have no decomposition into a base letter and an accent, as race results write
+#: them in ASCII (Wærenskjold, Łukasz, Đoković).
+_ASCII_LETTERS = str.maketrans({"ø": "o", "æ": "ae", "œ": "oe", "ł": "l", "đ": "d", "ð": "d", "þ": "th",
+                                "ı": "i", "ŋ": "n"})
+
+
 def _person(name) -> str:
     """A rider's name compared across files: accents, case, spaces and punctuation aside
     (race-results.csv writes "Primoz Roglic" for Primož Roglič)."""
-    letters = unicodedata.normalize("NFKD", str(name))
-    return "".join(c for c in letters.casefold() if c.isalnum())
+    letters = unicodedata.normalize("NFKD", str(name).casefold().translate(_ASCII_LETTERS))
+    return "".join(c for c in letters if c.isalnum())  # combining accents are not alphanumeric
 
 
 def check_entry_rider(path, day: RaceDay, card) -> None:
@@ -217,6 +224,10 @@ def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceD
                 raise InputError(path, f"{name}.date", f"not a date (YYYY-MM-DD): {date!r}") from None
         if not isinstance(date, _dt.date):
             raise InputError(path, f"{name}.date", f"not a date (YYYY-MM-DD): {date!r}")
+        twin = next((d.entry for d in out.values() if (d.race, d.rider_name) == (race, str(entry["rider_name"]))),
+                    None)
+        if twin is not None:  # a copy renamed: the same rider validated twice, two rows of one prediction
+            raise InputError(path, name, f"predicts {entry['rider_name']} in {race}, as entry {twin} does")
         quantities = {k: _quantity(path, name, k, entry[k]) for k in (*DAY_QUANTITIES, *DAY_TEXT)}
         out[name] = RaceDay(name, race, str(entry["rider"]), str(entry["rider_name"]), str(entry["course"]),
                             date.isoformat(), quantities)
@@ -502,8 +513,8 @@ def inputs_to_reach(tornado_df: pd.DataFrame, inputs, nominal_s, real_s) -> pd.D
     prediction to equal the real time, by linear extrapolation of its tornado bar, and how far
     into its own distribution that is (the quantile; near 0 or 1 is implausible).
 
-    Where the line leaves the distribution's range (its quantile is 0 or 1: a uniform's bounds,
-    a cut normal's physical limits), no value of that input alone reaches the real time:
+    Where the line leaves the distribution's support (a uniform's bounds, a cut normal's
+    physical limits, a log-normal's 0), no value of that input alone reaches the real time:
     ``needed_value`` is NaN (null in the JSON) and ``note`` says so (the line gave a Pmax of
     -48,763,544 W)."""
     dists = {x.name: x.dist for x in inputs}
@@ -516,7 +527,9 @@ def inputs_to_reach(tornado_df: pd.DataFrame, inputs, nominal_s, real_s) -> pd.D
         needed = r.nominal_value + (real_s - nominal_s) / slope
         cdf = getattr(dists.get(r.input), "cdf", None)
         quantile = float(cdf(needed)) if cdf else np.nan
-        outside = quantile in (0.0, 1.0)
+        support = getattr(dists.get(r.input), "support", None)
+        low, high = support() if support else (-np.inf, np.inf)
+        outside = not low <= needed <= high  # a normal's far tail (cdf 1.0 past 8 sd) is no end
         rows.append({"input": r.input, "nominal_value": r.nominal_value, "needed_value": np.nan if outside else needed,
                      "quantile": quantile,
                      "note": "unreachable: past the end of its distribution" if outside else ""})

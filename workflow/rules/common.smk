@@ -173,7 +173,9 @@ for _day in _race_days.values():
                 _day.course,
                 {**_found_courses, **_shared_courses},
                 ", ".join(
-                    [*config["tracks_dirs"], os.path.join(SHARED_DATA, "courses")]
+                    dict.fromkeys(
+                        [*config["tracks_dirs"], os.path.join(SHARED_DATA, "courses")]
+                    )
                 ),
             ),
         )
