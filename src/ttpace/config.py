@@ -268,7 +268,8 @@ class ValidationConfig(_Section):
                            "(weather, road), each value with its source or marked assumed, and its spread.")
     priors: str = Field("data/input-priors.yaml", description="Distributions of the uncertain inputs (CdA, C_rr, "
                         "masses, drivetrain, grip, the rider's curve), each with why.")
-    samples: int = Field(1000, ge=1, description="Monte Carlo draws per race and model.")
+    samples: int = Field(1000, ge=1, description="Monte Carlo draws per race-day entry (a race and its rider) and "
+                         "model.")
     seed: int = Field(2229048, ge=0, description="Seed of the Monte Carlo (numpy needs it >= 0).")
     reoptimise_check: int = Field(3, ge=0, description="Draws re-optimised for their own conditions, to measure "
                                   "what racing the nominal plan scaled to the draw's CP gives away.")

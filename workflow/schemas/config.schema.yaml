@@ -321,7 +321,7 @@ $defs:
         type: string
       samples:
         default: 1000
-        description: Monte Carlo draws per race and model.
+        description: Monte Carlo draws per race-day entry (a race and its rider) and model.
         minimum: 1
         title: Samples
         type: integer
