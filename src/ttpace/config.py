@@ -429,8 +429,15 @@ def read_yaml(path, what="YAML file", aliases=False):
         for event in [] if aliases else yaml.parse(text, Loader=yaml.SafeLoader):
             if isinstance(event, yaml.AliasEvent):
                 raise InputError(path, f"line {event.start_mark.line + 1}", "YAML aliases (*name) are not accepted")
-        _refuse_repeated_keys(yaml.compose(text, Loader=yaml.SafeLoader))
-        return yaml.safe_load(text)
+        # One parse: the composed nodes are checked, then constructed (compose, then safe_load,
+        # parsed the text twice).
+        loader = yaml.SafeLoader(text)
+        try:
+            node = loader.get_single_node()
+            _refuse_repeated_keys(node)
+            return None if node is None else loader.construct_document(node)
+        finally:
+            loader.dispose()
     except RecursionError:  # thousands of nested [ or {: no card or config is built so
         raise InputError(path, "", f"nested too deeply to be a {what}") from None
     except yaml.YAMLError as exc:

@@ -135,10 +135,10 @@ def read_mmp(path) -> pd.DataFrame:
     for col in ("duration_s", "power_w"):
         if col not in df.columns:
             header = ",".join(df.columns)
-            sep = next((f" separated by {name}?" for ch, name in ((";", "semicolons"), ("\t", "tabs"))
-                        if ch in header), "")
+            other = next((name for ch, name in ((";", "semicolons"), ("\t", "tabs")) if ch in header), None)
+            hint = f"; this header is separated by {other}?" if other else ""
             raise InputError(path, "header", f"missing column {col} (a power curve has duration_s, power_w, source, "
-                             f"separated by commas{';' if sep else ''}{sep and ' this header is' + sep})")
+                             f"separated by commas{hint})")
     if len(df) == 0:
         raise InputError(path, "", "no rows under the header (a power curve has a duration_s, power_w row per "
                          "duration)")

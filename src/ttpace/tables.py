@@ -36,7 +36,6 @@ def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.Data
     # A quoted cell spanning lines (an odd number of quotes on a line) makes pandas' records
     # not the lines from there on: past it no line is named rather than a wrong one.
     odd = [i for i, (_, line) in enumerate(kept) if line.count('"') % 2]
-    one_line_records = not odd
     trusted = kept[: odd[0] + 1] if odd else kept  # up to the first such line, a record is a line
     try:
         df = pd.read_csv(io.StringIO("\n".join(line for _, line in kept)), dtype=str, keep_default_na=False,
@@ -46,7 +45,7 @@ def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.Data
                          "its header line)") from None
     except pd.errors.ParserError as exc:
         raise _parser_error_at_line(path, str(exc), trusted) from None
-    if one_line_records and len(df) + 1 == len(kept):
+    if not odd and len(df) + 1 == len(kept):
         df.attrs["line"] = [n for n, _ in kept[1:]]
     return df
 

@@ -84,9 +84,10 @@ RIDERS = list(RIDER_CARDS)
 _rider_log = logging.getLogger("ttpace.rider")
 _rider_log_level = _rider_log.level
 _rider_log.setLevel(logging.ERROR)
+_cards = {}  # name -> RiderCard, also for the race days' check below
 try:
     for _name, _card in RIDER_CARDS.items():
-        read_card(_card)
+        _cards[_name] = read_card(_card)
         read_mmp(os.path.join(os.path.dirname(_card), f"{_name}.mmp.csv"))
 except InputError as exc:
     sys.exit(f"ttpace: error: {exc}")
@@ -155,8 +156,8 @@ try:
         pd.read_csv(RACE_RESULTS) if os.path.isfile(RACE_RESULTS) else None,
     )
     for _day in _race_days.values():
-        if _day.rider in RIDER_CARDS:
-            check_entry_rider(_race_days_path, _day, read_card(RIDER_CARDS[_day.rider]))
+        if _day.rider in _cards:
+            check_entry_rider(_race_days_path, _day, _cards[_day.rider])
 except InputError as exc:
     sys.exit(f"ttpace: error: {exc}")
 for _day in _race_days.values():
