@@ -109,6 +109,8 @@ def test_text_that_reads_as_a_number_is_a_number():
     # A scenario's name is a file name: "a/b" planned into a folder a/, "" a hidden ".csv".
     (lambda c: c["weather"].update({"a/b": {}}), "'a/b' cannot name a weather scenario"),
     (lambda c: c["weather"].update({"": {}}), "'' cannot name a weather scenario"),
+    # 51 Cyrillic letters are 102 bytes: two such names made a file name no file system takes.
+    (lambda c: c["weather"].update({"д" * 51: {}}), "cannot name a weather scenario"),
     # The race-plan weather not run: a missing input in the middle of Snakemake's DAG, before.
     (lambda c: c.update(weathers=["rain"]), "not among the weathers run"),
     (lambda c: c.update(tracks_dirs=[]), "tracks_dirs"),
@@ -150,3 +152,18 @@ def test_a_key_given_twice_is_refused_and_merges_are_not(tmp_path, text, refused
     if "*" in text:  # a card or config refuses aliases altogether
         with pytest.raises(InputError, match="YAML aliases"):
             C.read_yaml(path)
+
+
+@pytest.mark.parametrize("letter", ["a", "д", "中"])  # 1, 2 and 3 bytes in UTF-8
+def test_longest_names_allowed_still_make_files_that_can_be_written(letter, tmp_path):
+    from ttpace.errors import atomic_output
+
+    longest = letter
+    while C.is_result_name(longest + letter):
+        longest += letter
+    assert len(longest) == min(64, C.RESULT_NAME_MAX_BYTES // len(letter.encode()))
+    # The longest file named by two names (missed-targets-RIDER-COURSE.svg), through the
+    # writer that first makes its temporary twin beside it.
+    with atomic_output(tmp_path / f"missed-targets-{longest}-{longest}.svg") as tmp:
+        tmp.write_text("x")
+    assert (tmp_path / f"missed-targets-{longest}-{longest}.svg").read_text() == "x"

@@ -47,11 +47,21 @@ RANDOM_WIND_MAX_SPEED_MPS = 10.0
 #: of results file names): letters (any alphabet), digits, '_' and '-', not starting with '-';
 #: no space (Snakemake's shell commands split on it), no '.', which the writers read as the
 #: start of an extension (a course "demo.v2" had its figures written as course-demo.png, and
-#: Snakemake waited for course-demo.v2.png); 64 characters at most, so that a file named by
-#: two of them and its kind (missed-targets-RIDER-COURSE.svg) stays within 255 bytes for
-#: names in ASCII (a letter of another alphabet takes two to four bytes).
+#: Snakemake waited for course-demo.v2.png); 64 characters and 100 bytes in UTF-8 at most, so
+#: that a file named by two of them and its kind (missed-targets-RIDER-COURSE.svg), and its
+#: temporary twin while it is written (.NAME.XXXXXXXX.svg), stays within the 255 bytes a file
+#: name may have: a letter of another alphabet takes two to four bytes, and two names of 64
+#: Cyrillic letters made a 276-byte file name that no file system takes.
 RESULT_NAME = re.compile(r"[^\W][\w-]{0,63}")
-RESULT_NAME_RULE = "letters, digits, '_' and '-', not starting with '-', at most 64 characters, no space or '.'"
+RESULT_NAME_MAX_BYTES = 100
+RESULT_NAME_RULE = ("letters, digits, '_' and '-', not starting with '-', at most 64 characters (and 100 bytes "
+                    "in UTF-8: 50 Greek or Cyrillic letters), no space or '.'")
+
+
+def is_result_name(name: str) -> bool:
+    """Whether ``name`` may name results files (:data:`RESULT_NAME_RULE`)."""
+    return bool(RESULT_NAME.fullmatch(name)) and len(name.encode("utf-8")) <= RESULT_NAME_MAX_BYTES
+
 #: Files beside the plans in results/plans/RIDER/COURSE/ that a weather may not be named as.
 RESERVED_WEATHER_NAMES = {"missed-targets"}
 
@@ -309,7 +319,7 @@ class Config(_Section):
             raise ValueError(f"weathers: {', '.join(unknown)} not in weather (known: {', '.join(self.weather)})")
         # A scenario's name is a file name (results/plans/RIDER/COURSE/WEATHER.csv): "a/b" made a
         # folder, "" a hidden ".csv".
-        bad = [w for w in self.weather if not RESULT_NAME.fullmatch(w) or w in RESERVED_WEATHER_NAMES]
+        bad = [w for w in self.weather if not is_result_name(w) or w in RESERVED_WEATHER_NAMES]
         if bad:
             raise ValueError(f"weather: {bad[0]!r} cannot name a weather scenario: its name is a file name, so "
                              f"{RESULT_NAME_RULE}, and not " + ", ".join(sorted(RESERVED_WEATHER_NAMES))

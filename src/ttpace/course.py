@@ -22,7 +22,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import geo
-from .config import MAX_COURSE_LENGTH_M, MAX_SEGMENTS, RESULT_NAME, RESULT_NAME_RULE, CourseConfig
+from .config import MAX_COURSE_LENGTH_M, MAX_SEGMENTS, RESULT_NAME_RULE, CourseConfig, is_result_name
 from .errors import InputError
 from .provenance import sha256_of
 from .tables import read_text_csv, write_parquet
@@ -627,7 +627,7 @@ def discover_courses(directories) -> dict[str, str]:
             else:
                 continue
             name = course_name(f)
-            if not RESULT_NAME.fullmatch(name):
+            if not is_result_name(name):
                 raise InputError(f, "", f"the course's name {name!r} names the results files, so it may have "
                                  f"only {RESULT_NAME_RULE}: rename the file")
             if name in table:

@@ -410,7 +410,7 @@ def discover_riders(directory) -> dict[str, str]:
 
     A card without its curve, or a curve without its card, is left out with a warning (it
     was left out without a word); a name that cannot be a results file name is refused."""
-    from .config import RESULT_NAME, RESULT_NAME_RULE
+    from .config import RESULT_NAME_RULE, is_result_name
 
     d = Path(directory)
     cards = {f.stem: f for f in sorted(d.glob("*.yaml"))}
@@ -422,7 +422,7 @@ def discover_riders(directory) -> dict[str, str]:
                     "NAME.mmp.csv)", f, missing)
     found = {}
     for name in sorted(set(cards) & set(curves)):
-        if not RESULT_NAME.fullmatch(name):
+        if not is_result_name(name):
             raise InputError(cards[name], "", f"the rider's name {name!r} names the results files, so it may have "
                              f"only {RESULT_NAME_RULE}: rename the card and its curve")
         found[name] = str(cards[name])

@@ -182,7 +182,7 @@ def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceD
 
     An entry is named by its race, or by any name with ``race:`` naming the race (so that two
     riders of one race can both be predicted)."""
-    from .config import RESULT_NAME, RESULT_NAME_RULE
+    from .config import RESULT_NAME_RULE, is_result_name
 
     path = Path(path)
     data = _load_yaml(path, "race-day file")
@@ -195,7 +195,7 @@ def read_race_days(path, results: pd.DataFrame | None = None) -> dict[str, RaceD
                              f"{type(key).__name__}: quote it")
         if not isinstance(entry, dict):
             raise InputError(path, name, "an entry is a mapping of keys to values")
-        if not RESULT_NAME.fullmatch(name):
+        if not is_result_name(name):
             raise InputError(path, name, f"the entry's name names its figures (validation-tornado-NAME), so it may "
                              f"have only {RESULT_NAME_RULE}")
         allowed = DAY_KEYS | DAY_OPTIONAL_KEYS
