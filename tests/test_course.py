@@ -155,6 +155,18 @@ BAD = {
     "back.profile.csv": ("distance_m,elevation_m\n0,1\n100,2\n50,3\n", "row 4: distance goes backwards"),
     "blank.profile.csv": ("", "not a readable CSV"),
     "course.kml": ("<kml/>", "unknown course format"),
+    "zero.gpx": ("", "the file is empty"),
+    "blanks.gpx": ("  \n\n", "the file is empty"),
+    "emptyele.gpx": (_gpx(GOOD_TRK + '<trkpt lat="45.02" lon="7"><ele/></trkpt>'),
+                     "track point 3: <ele> is empty"),
+    # Two tracks (or routes) made one course of both: two 10 km routes were raced as 20 km.
+    "twotrk.gpx": (_gpx(GOOD_TRK).replace("</trk>", f"</trk><trk><name>alt</name><trkseg>{GOOD_TRK}</trkseg></trk>"),
+                   "the GPX has 2 tracks (#1, 'alt')"),
+    "prefixed.gpx": ('<?xml version="1.0"?><g:gpx version="1.1" xmlns:g="http://www.topografix.com/GPX/1/1">'
+                     "<g:trk><g:trkseg>" + GOOD_TRK.replace("trkpt", "g:trkpt").replace("ele>", "g:ele>")
+                     + "</g:trkseg></g:trk></g:gpx>", "the GPX's 2 points carry a namespace prefix"),
+    "tworte.gpx": ('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                   + 2 * ("<rte>" + GOOD_TRK.replace("trkpt", "rtept") + "</rte>") + "</gpx>", "has 2 routes"),
 }
 
 
@@ -181,9 +193,59 @@ def test_gap_and_spike_warn_with_location(tmp_path, caplog):
     with caplog.at_level(logging.WARNING):
         course, _, meta = C.build_course(f)
     text = " ".join(meta["warnings"])
-    assert "point 100 to 101 (km 0.99)" in text and "gap of 3010 m" in text
-    assert "point 31 (km 0.30)" in text and "+30.0 m" in text
+    assert "track points 100 to 101 (km 0.99)" in text and "gap of 3010 m" in text
+    assert "track point 31 (km 0.30)" in text and "+30.0 m" in text
     assert len(caplog.records) == len(meta["warnings"]) == 3  # the spike's rise and fall, and the gap
+
+
+def _segments_gpx(path, segments):
+    """A track of several segments, each a list of (east_m, elevation_m) on one straight road."""
+    body = ""
+    for seg in segments:
+        east = np.array([e for e, _ in seg], float)
+        lat, lon = enu_to_latlon(east, np.zeros(east.size))
+        body += "<trkseg>" + "".join(f'<trkpt lat="{a}" lon="{o}"><ele>{z}</ele></trkpt>'
+                                     for a, o, (_, z) in zip(lat, lon, seg)) + "</trkseg>"
+    path.write_text('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                    f"<trk>{body}</trk></gpx>")
+    return path
+
+
+def test_a_break_between_track_segments_is_said_as_such(tmp_path):
+    road = [(e, 50.0 + e / 1000.0) for e in np.arange(0.0, 1000.0, 10.0)]
+    far = [(e + 3000.0, z) for e, z in road]
+    again = [(e + 990.0, z) for e, z in road]  # a head unit's pause: the next segment starts where it stopped
+    gapped = C.build_course(_segments_gpx(tmp_path / "gapped.gpx", [road, far]))[2]["warnings"]
+    assert len(gapped) == 1
+    assert "track points 100 to 101 (km 0.99)" in gapped[0] and "new track segment begins" in gapped[0]
+    paused = C.build_course(_segments_gpx(tmp_path / "paused.gpx", [road, again]))
+    assert paused[2]["warnings"] == []
+    assert paused[0]["distance_m"].iloc[-1] == pytest.approx(1980.0, abs=0.1)  # the repeated point dropped
+
+
+def test_a_gpx_at_one_height_everywhere_is_warned_about(tmp_path):
+    lat, lon = enu_to_latlon(np.arange(0.0, 2000.0, 10.0), np.zeros(200))
+    warned = C.build_course(write_gpx(tmp_path / "zero.gpx", lat, lon, np.zeros(200)))[2]["warnings"]
+    assert len(warned) == 1 and "every point is at 0 m" in warned[0]
+    ele = np.zeros(200)
+    ele[100] = 0.5
+    assert C.build_course(write_gpx(tmp_path / "flat.gpx", lat, lon, ele))[2]["warnings"] == []
+
+
+def test_places_are_the_files_own_point_numbers_and_many_warnings_are_counted(tmp_path):
+    """A spike after 1,000 repeated points was said 1,000 points before its place in the file."""
+    east = np.concatenate([np.zeros(1000), np.arange(0.0, 5000.0, 10.0)])
+    ele = np.full(east.size, 50.0)
+    ele[1400] = 90.0
+    lat, lon = enu_to_latlon(east, np.zeros(east.size))
+    meta = C.build_course(write_gpx(tmp_path / "dups.gpx", lat, lon, ele))[2]
+    assert any("track point 1401 (km 4.00)" in w for w in meta["warnings"]), meta["warnings"]
+    # Twelve gaps: ten said, the rest counted.
+    east = np.concatenate([np.arange(0.0, 1000.0, 10.0) + 2000.0 * k for k in range(13)])
+    lat, lon = enu_to_latlon(east, np.zeros(east.size))
+    meta = C.build_course(write_gpx(tmp_path / "gaps.gpx", lat, lon, 50.0 + east / 1e4))[2]
+    assert sum("gap of 1010 m" in w for w in meta["warnings"]) == 10
+    assert meta["warnings"][-1].endswith("and 2 more gaps like these")
 
 
 def test_a_utf16_gpx_is_read_as_its_utf8_twin(tmp_path):
@@ -259,3 +321,32 @@ def test_a_corner_is_not_spread_over_a_gap_between_gps_points(tmp_path):
     assert r[(d > arc_start_m + 10) & (d < arc_end_m - 10)].max() < 60.0  # the corner is there
     away = ((d > arc_start_m - 100) & (d < arc_start_m - 40)) | ((d > arc_end_m + 40) & (d < arc_end_m + 100))
     assert away.sum() >= 3 and r[away].min() > 500.0, r[away]
+
+
+def test_a_course_across_the_antimeridian_is_its_twin_at_greenwich(tmp_path):
+    """Its grid's longitudes ran 162, 108, 54, 0, -54 within 200 m (and so did its FIT course)."""
+    s = np.linspace(0.0, 5000.0, 6)  # sparse, as a route planner's: 1 km between points
+    lat = np.full(s.size, -16.5)
+    lon_east = np.degrees(s / (6_371_008.8 * np.cos(np.radians(16.5))))
+    ele = 20.0 + 5.0 * np.sin(s / 800.0)
+    here, there = (C.build_course(write_gpx(tmp_path / f"{n}.gpx", lat, (lon0 + lon_east + 180.0) % 360.0 - 180.0,
+                                            ele))[0]
+                   for n, lon0 in (("fiji", 179.98), ("greenwich", -0.02)))
+    for col in here.columns.drop("lon_deg"):
+        np.testing.assert_allclose(here[col], there[col], rtol=1e-9, atol=1e-6, err_msg=col)
+    np.testing.assert_allclose((here["lon_deg"] - there["lon_deg"]) % 360.0, 180.0, atol=1e-9)
+    assert here["lon_deg"].between(-180.0, 180.0, inclusive="left").all()
+
+
+def test_a_dot_in_a_name_is_part_of_the_figures_names(tmp_path):
+    """'stage.1' drew its three figures into course-stage.png (refused as one file written thrice),
+    and a stem 'ganna.tt-v2' wrote ganna.png, over a 'ganna.tt-v1'."""
+    from ttpace.errors import output_path
+
+    assert output_path(tmp_path / "ganna.tt-v2", ".png") == tmp_path / "ganna.tt-v2.png"
+    assert output_path(tmp_path / "fig.png", ".svg") == tmp_path / "fig.svg"  # an extension given is replaced
+    lat, lon = enu_to_latlon(np.arange(0.0, 2000.0, 10.0), np.zeros(200))
+    gpx = write_gpx(tmp_path / "stage.1.gpx", lat, lon, 50.0 + np.arange(200) / 10.0)
+    assert cli(["course", str(gpx), "-o", str(tmp_path / "c.parquet"), "--figures", str(tmp_path / "fig")]) == 0
+    assert sorted(f.name for f in (tmp_path / "fig").iterdir()) == sorted(
+        f"course-stage.1-{kind}.{ext}" for kind in ("3d", "radius", "segments") for ext in ("png", "svg"))

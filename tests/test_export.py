@@ -292,3 +292,28 @@ def test_an_interrupted_command_leaves_no_output_and_no_traceback(plan_files, tm
                 "-o", str(out)]) == 130
     assert capsys.readouterr().err == "ttpace: interrupted; no output written\n"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_terminated_command_leaves_no_output(plan_files, tmp_path, monkeypatch, capsys):
+    """SIGTERM (Snakemake cancelling a job) ended the process at once and left the hidden
+    temporaries of its outputs beside them (.w.fit.XXXXXXXX.fit)."""
+    import os
+    import signal
+
+    from ttpace import export
+    from ttpace.errors import atomic_output
+
+    def terminated(plan_path, course_path, fmt, output, *rest):
+        with atomic_output(output) as tmp:
+            tmp.write_bytes(b"half a file")
+            os.kill(os.getpid(), signal.SIGTERM)
+            tmp.write_bytes(b"never reached")  # the handler raises at the next bytecode
+
+    monkeypatch.setattr(export, "export_plan", terminated)
+    before = signal.getsignal(signal.SIGTERM)
+    out = tmp_path / "w.fit"
+    assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]), "--format", "fit-workout",
+                "-o", str(out)]) == 128 + signal.SIGTERM
+    assert capsys.readouterr().err == "ttpace: terminated; no output written\n"
+    assert list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) == before  # the caller's handler given back

@@ -64,6 +64,21 @@ def test_hardest_effort_and_within_curve():
     assert h_over["ratio"] == pytest.approx(1.02, rel=1e-9) and not fz.within_curve(h_over)
 
 
+def test_a_race_shorter_than_five_seconds_has_its_hardest_effort_too():
+    """A 21 m course raced in 4.6 s crashed the check (no 5-s window): its whole seconds count."""
+    t = np.array([1.0, 2.0, 3.0, 4.0, 4.6])
+    p = np.array([1000.0, 800.0, 900.0, 700.0, 600.0])
+    h = fz.hardest_effort(t, p, RIDER)
+    curve = omni_pd_power(np.arange(1.0, 5.0), **RIDER)
+    # Reference: every window of 1-4 whole seconds from the start, by hand.
+    best = [max(p[s:s + d].mean() for s in range(5 - d)) for d in range(1, 5)]
+    k = int(np.argmax(np.array(best) / curve))
+    assert h["duration_s"] == k + 1 and h["plan_w"] == pytest.approx(best[k], rel=1e-12)
+    # Under a second: the race is its own hardest effort.
+    h = fz.hardest_effort(np.array([0.4, 0.8]), np.array([900.0, 600.0]), RIDER)
+    assert h["duration_s"] == 0.8 and h["plan_w"] == pytest.approx(750.0, rel=1e-12)
+
+
 def test_simulator_error_bound_holds_for_efforts_raced_to_exhaustion():
     """Constant powers from 30 s to 50 min raced in the simulator with the curve model, on past
     exhaustion: the hardest effort of each is within SIMULATOR_ERROR of the curve (the kernel

@@ -87,3 +87,20 @@ def test_enu_round_numbers():
     e, n, _ = geo.local_enu_m(np.array([45.01, 45.0]), np.array([7.0, 7.01]), 0.0, 45.0, 7.0, 0.0)
     assert n[0] == pytest.approx(1111.3, abs=0.2)
     assert e[1] == pytest.approx(788.5, abs=0.2)
+
+
+def test_longitudes_interpolate_the_short_way_across_the_antimeridian():
+    xp = np.array([0.0, 1.0, 2.0, 3.0])
+    lon = np.array([179.8, 179.95, -179.95, -179.8])
+    x = np.linspace(0.0, 3.0, 31)
+    got = geo.interp_longitude_deg(x, xp, lon)
+    # Reference: the same points turned half a world round, where nothing wraps.
+    turned = np.interp(x, xp, (lon + 360.0) % 360.0 - 180.0) + 180.0
+    expected = (turned + 180.0) % 360.0 - 180.0
+    np.testing.assert_allclose(got, expected, atol=1e-9)  # a nanodegree: 0.1 mm
+    assert np.all((got >= -180.0) & (got < 180.0))
+    # Steps of 0.01-0.015° (a tenth of the points' spacing), none the long way round.
+    assert np.max(np.abs(((np.diff(got) + 180.0) % 360.0) - 180.0)) < 0.016
+    # Off the antimeridian: plain interpolation, bit for bit.
+    plain = np.array([7.0, 7.001, 7.0035, 7.004])
+    assert np.array_equal(geo.interp_longitude_deg(x, xp, plain), np.interp(x, xp, plain))

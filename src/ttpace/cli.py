@@ -17,11 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from . import config as cfgmod
-from .errors import InputError, atomic_output
+from .errors import InputError, atomic_output, output_path
 from .provenance import all_or_nothing, check_paths, find_recorded
 
 log = logging.getLogger("ttpace")
@@ -114,7 +116,7 @@ def _course(args):
     if args.figures:
         figures = {kind: Path(args.figures) / f"course-{name}-{kind}" for kind in ("3d", "radius", "segments")}
     check_paths({"track": args.track}, {"-o": out, "--segments": seg_path,
-                                        **{f"--figures ({k})": p.with_suffix(".png") for k, p in figures.items()}})
+                                        **{f"--figures ({k})": output_path(p, ".png") for k, p in figures.items()}})
     cfg = _config(args)
     course, segments, meta = C.build_course(args.track, cfg.course)
     write_parquet(course, out, meta)
@@ -161,8 +163,8 @@ def _aero(args):
 
     figure = Path(args.figure) if args.figure else None
     check_paths({"ride": args.ride, "--rider-card": args.rider_card},
-                {"--figure": figure and figure.with_suffix(".png"),
-                 "--figure (SVG)": figure and figure.with_suffix(".svg")})
+                {"--figure": figure and output_path(figure, ".png"),
+                 "--figure (SVG)": figure and output_path(figure, ".svg")})
     result = fit_aero(args.ride, args.rider_card, args.from_s, args.to_s, args.wind_speed_mps, args.wind_from_deg)
     if args.figure:
         plots.save(virtual_elevation_figure(result), Path(args.figure), metadata={"ride": args.ride})
@@ -185,8 +187,8 @@ def _riders_report(args):
     from .rider import models_table, read_fitted
     from .tables import write_csv_md
 
-    check_paths({"fits": args.fits}, {"--figure": Path(args.figure).with_suffix(".png"),
-                                      "--table": Path(args.table).with_suffix(".csv")})
+    check_paths({"fits": args.fits}, {"--figure": output_path(args.figure, ".png"),
+                                      "--table": output_path(args.table, ".csv")})
     fits = {Path(f).stem: read_fitted(f) for f in args.fits}
     write_csv_md(models_table(fits), args.table)
     plots.save(plots.power_duration(fits), Path(args.figure))
@@ -247,7 +249,7 @@ def _study(args):
     check_paths({**_model_inputs(args), "--plans": args.plans,
                  "--plans (JSON)": [Path(p).with_suffix(".json") for p in args.plans]},
                 {"-o": out, "-o (its JSON summary)": summary_path,
-                 "--figure": Path(args.figure).with_suffix(".png") if args.figure else None})
+                 "--figure": output_path(args.figure, ".png") if args.figure else None})
     cfg = _config(args)
     result = studies.study_plans(args.course, args.rider, args.rider_card, args.segments, args.plans, args.kind,
                                  cfg.studies, args.name,
@@ -269,7 +271,7 @@ def _strategies(args):
 
     traces_in = [Path(f).with_suffix(".trace.parquet") for f in args.plans]
     check_paths({"--course": args.course, "--plans": args.plans, "traces": traces_in},
-                {"--figure": Path(args.figure).with_suffix(".png")})
+                {"--figure": output_path(args.figure, ".png")})
     plots.save(strategies_figure(args.course, args.plans, args.name, args.weather), Path(args.figure))
 
 
@@ -279,7 +281,7 @@ def _plan_vs_curve(args):
 
     traces_in = [Path(f).with_suffix(".trace.parquet") for f in args.plans]
     check_paths({"--course": args.course, "--rider": args.rider, "--plans": args.plans, "traces": traces_in},
-                {"--figure": Path(args.figure).with_suffix(".png")})
+                {"--figure": output_path(args.figure, ".png")})
     plots.save(plan_vs_curve_figure(args.course, args.rider, args.plans, args.name), Path(args.figure))
 
 
@@ -290,7 +292,7 @@ def _laps(args):
 
     traces = [Path(f).with_suffix(".trace.parquet") for f in args.plans]
     check_paths({"--course": args.course, "--plans": args.plans, "traces": traces},
-                {"--table": Path(args.table).with_suffix(".csv")})
+                {"--table": output_path(args.table, ".csv")})
     course, _ = read_course(args.course)
     write_csv_md(plans_lap_table(course, args.plans, args.lap_starts, args.course), args.table)
 
@@ -300,8 +302,8 @@ def _plans_table(args):
     from .tables import write_csv_md
 
     check_paths({"--plans": args.plans, "summaries": [Path(f).with_suffix(".json") for f in args.plans]},
-                {"--table": Path(args.table).with_suffix(".csv"),
-                 "--table (md)": Path(args.table).with_suffix(".md")})
+                {"--table": output_path(args.table, ".csv"),
+                 "--table (md)": output_path(args.table, ".md")})
     write_csv_md(plans_summary_table(args.plans), args.table)
 
 
@@ -310,8 +312,8 @@ def _convergence(args):
     from .studies import run_convergence
     from .tables import write_csv_md, write_parquet
 
-    check_paths(_model_inputs(args), {"-o": args.output, "--table": Path(args.table).with_suffix(".csv"),
-                                      "--figure": Path(args.figure).with_suffix(".png")})
+    check_paths(_model_inputs(args), {"-o": args.output, "--table": output_path(args.table, ".csv"),
+                                      "--figure": output_path(args.figure, ".png")})
     cfg = _config(args)
     df, meta = run_convergence(args.course, args.rider, args.rider_card, args.segments, _params(args, cfg), cfg)
     write_parquet(df, Path(args.output), meta)
@@ -326,7 +328,7 @@ def _race_plan(args):
 
     check_paths({"--course": args.course, "--segments": args.segments, **plan_inputs("--plan", args.plan),
                  "--study": args.study, "--rider-card": args.rider_card},
-                {"-o": Path(args.output).with_suffix(".png"), "-o (pdf)": Path(args.output).with_suffix(".pdf")})
+                {"-o": output_path(args.output, ".png"), "-o (pdf)": output_path(args.output, ".pdf")})
     fig = race_plan_figure(args.course, args.plan, args.segments, args.study, args.rider_card, args.rider_name,
                            args.course_name, args.weather)
     plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan})
@@ -338,9 +340,9 @@ def _validate(args):
     from .validation import assumptions_table, read_priors, run_configured
 
     check_paths({"--race-days": args.race_days, "--priors": args.priors},
-                {"--table": Path(args.table).with_suffix(".csv"),
-                 "--assumptions": Path(args.assumptions).with_suffix(".csv") if args.assumptions else None,
-                 "--figure": Path(args.figure).with_suffix(".png"), "--draws": Path(args.draws),
+                {"--table": output_path(args.table, ".csv"),
+                 "--assumptions": output_path(args.assumptions, ".csv") if args.assumptions else None,
+                 "--figure": output_path(args.figure, ".png"), "--draws": Path(args.draws),
                  # the races' figures go in last, after minutes of draws: their folder is checked first
                  "--tornado-dir": Path(args.tornado_dir) / "validation-tornado.png"})
     cfg = _config(args)
@@ -370,7 +372,7 @@ def _rider_assumptions(args):
     from .tables import write_csv_md
     from .validation import assumptions_table, read_priors
 
-    check_paths({"--priors": args.priors}, {"-o": Path(args.output).with_suffix(".csv")})
+    check_paths({"--priors": args.priors}, {"-o": output_path(args.output, ".csv")})
     if not Path(args.riders_dir).is_dir():
         raise InputError("--riders-dir", args.riders_dir, "not a folder")
     table = assumptions_table(args.riders_dir, read_priors(args.priors))
@@ -721,6 +723,11 @@ def main(argv=None):
     log.addHandler(held)
     log.setLevel(held.level)
     propagate, log.propagate = log.propagate, False
+    # Snakemake cancels a job with SIGTERM, whose default ends the process at once and left
+    # the hidden temporaries of every output being written: made an exception, all_or_nothing
+    # removes them as it does on Ctrl-C.
+    in_main_thread = threading.current_thread() is threading.main_thread()  # where signals can be set
+    on_term = signal.signal(signal.SIGTERM, _terminated) if in_main_thread else None
     try:
         with all_or_nothing():
             args.func(args)
@@ -731,14 +738,27 @@ def main(argv=None):
         return 2
     except BrokenPipeError:
         return 1
+    except _Terminated:
+        print("ttpace: terminated; no output written", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:  # all_or_nothing has removed what was being written
         print("ttpace: interrupted; no output written", file=sys.stderr)
         return 130
     finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if on_term is None else on_term)
         log.removeHandler(held)
         log.propagate = propagate
     held.show()
     return 0
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is, so that the outputs' cleanup runs."""
+
+
+def _terminated(signum, frame):
+    raise _Terminated()
 
 
 class _HeldWarnings(logging.Handler):

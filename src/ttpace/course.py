@@ -53,6 +53,20 @@ class RawTrack:
     elevation_m: np.ndarray
     distance_m: np.ndarray  # horizontal, cumulative from the first point
     kind: str  # "gpx" or "profile"
+    #: What a point is in the file ("track point", "route point", "row") and each point's
+    #: number there, for messages (counted before repeated points are dropped, as an editor
+    #: counts them: a spike after 1,000 repeats was said at point 501 of its 1,501).
+    point_kind: str = "point"
+    point_number: np.ndarray | None = None
+    #: Indices of the points that begin a new track segment (a head unit's pause, or a
+    #: file joined by hand): the road between is not recorded, and is raced straight.
+    segment_starts: np.ndarray | None = None
+
+    def number(self, i: int) -> int:
+        return int(self.point_number[i]) if self.point_number is not None else i + 1
+
+    def where(self, i: int) -> str:
+        return f"{self.point_kind} {self.number(i)}"
 
 
 # --------------------------------------------------------------------- reading
@@ -65,25 +79,46 @@ def read_gpx(path) -> RawTrack:
         text = path.read_bytes()
     except OSError as exc:
         raise InputError(path, "", f"cannot read ({exc.strerror})") from None
+    if not text.strip():
+        raise InputError(path, "", "the file is empty")
+    if text.startswith(b"\x1f\x8b"):
+        raise InputError(path, "", "the file is gzip-compressed; unpack it first (gunzip) and give the .gpx")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise InputError(path, f"line {exc.position[0]}", f"not valid XML ({exc})") from None
     if root.tag.rsplit("}", 1)[-1] != "gpx":
         raise InputError(path, "root element", f"valid XML but not GPX (root element <{root.tag}>)")
-    _check_gpx_points(path, root)
+    in_file = _check_gpx_points(path, root)
+    del root  # a tree of a million points is a gigabyte, and gpxpy builds its own
     # UTF-16 (with its byte-order mark, as some Windows tools write GPX) is valid XML too.
     utf16 = text.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
     try:
         gpx = gpxpy.parse(text.decode("utf-16") if utf16 else text.decode("utf-8", errors="replace"))
     except gpxpy.gpx.GPXException as exc:
         raise InputError(path, "", f"not a readable GPX file ({exc})") from None
-    points = [p for trk in gpx.tracks for seg in trk.segments for p in seg.points]
-    source = "track point"
-    if not points:
-        points = [p for rte in gpx.routes for p in rte.points]
+    # One course a file: a second track or route is another ride or an alternative, and
+    # joined to the first it made one course of both (two 10 km routes raced as 20 km).
+    tracks = [t for t in gpx.tracks if any(seg.points for seg in t.segments)]
+    routes = [r for r in gpx.routes if r.points]
+    for kind, found in (("tracks", tracks), ("routes", routes)):
+        if len(found) > 1:
+            names = ", ".join(repr(t.name) if t.name else f"#{i + 1}" for i, t in enumerate(found))
+            raise InputError(path, "", f"the GPX has {len(found)} {kind} ({names}); a course is one track (or "
+                             "route): keep the one to race, or join them as segments of one track")
+    segment_starts = []
+    if tracks:
+        segments = [seg.points for seg in tracks[0].segments if seg.points]
+        points = [p for seg in segments for p in seg]
+        segment_starts = np.cumsum([len(seg) for seg in segments])[:-1]
+        source = "track point"
+    elif routes:
+        points = routes[0].points
         source = "route point"
-    if not points:
+    elif in_file:  # <g:trkpt> in a valid GPX whose namespace has a prefix: gpxpy reads none
+        raise InputError(path, "", f"the GPX's {in_file} points carry a namespace prefix (such as <g:trkpt>) "
+                         "that the GPX reader does not take; save it with the GPX namespace as the default")
+    else:
         raise InputError(path, "", "the GPX has no track or route points")
     lat = np.array([p.latitude for p in points], dtype=float)
     lon = np.array([p.longitude for p in points], dtype=float)
@@ -107,17 +142,24 @@ def read_gpx(path) -> RawTrack:
         raise InputError(path, "", "the GPX has only one point; a course needs at least two")
     step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
     keep = np.concatenate([[True], step > 0.0])  # consecutive duplicates carry no course
-    lat, lon, ele = lat[keep], lon[keep], ele[keep]
+    starts_segment = np.zeros(lat.size, bool)
+    starts_segment[segment_starts] = True
+    # A segment that begins where the last one ended (a head unit's pause) is no break.
+    starts_segment &= keep
+    number = np.flatnonzero(keep) + 1
+    lat, lon, ele, starts_segment = lat[keep], lon[keep], ele[keep], starts_segment[keep]
     if lat.size < 2:
         raise InputError(path, "", "all points are at the same place")
     step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
     distance = np.concatenate([[0.0], np.cumsum(step)])
     _check_length(path, distance)
-    return RawTrack(path, lat, lon, ele, distance, "gpx")
+    return RawTrack(path, lat, lon, ele, distance, "gpx", source, number, np.flatnonzero(starts_segment))
 
 
-def _check_gpx_points(path, root):
-    """Every trkpt/rtept has numeric lat, lon (and ele if present); names the first that does not."""
+def _check_gpx_points(path, root) -> int:
+    """Every trkpt/rtept has numeric lat, lon (and ele if present); names the first that does not.
+
+    Returns how many there are."""
     counts = {"trkpt": 0, "rtept": 0}
     for el in root.iter():
         tag = el.tag.rsplit("}", 1)[-1]
@@ -134,10 +176,13 @@ def _check_gpx_points(path, root):
                                  else f"no {attr} attribute") from None
         for child in el:
             if child.tag.rsplit("}", 1)[-1] == "ele":
+                text = (child.text or "").strip()
                 try:
-                    float((child.text or "").strip())
+                    float(text)
                 except ValueError:
-                    raise InputError(path, where, f"<ele>{child.text}</ele> is not a number") from None
+                    raise InputError(path, where, f"<ele>{text}</ele> is not a number" if text
+                                     else "<ele> is empty (no elevation)") from None
+    return counts["trkpt"] + counts["rtept"]
 
 
 def _check_elevation(path, ele, source, first=1):
@@ -183,7 +228,7 @@ def read_profile_csv(path) -> RawTrack:
                          f"({d[i - 1]} m then {d[i]} m)")
     _check_elevation(path, e, "row", first=2)  # row 1 is the header
     _check_length(path, d - d[0])
-    return RawTrack(path, None, None, e, d - d[0], "profile")
+    return RawTrack(path, None, None, e, d - d[0], "profile", "row", np.arange(d.size) + 2)
 
 
 def read_track(path) -> RawTrack:
@@ -199,21 +244,42 @@ def read_track(path) -> RawTrack:
     raise InputError(path, "", "unknown course format (expected .gpx or .profile.csv)")
 
 
+#: Warnings of one kind said for a course; the rest are counted in one more line.
+MAX_WARNINGS_OF_A_KIND = 10
+
+
+def _more(track, found, kind):
+    rest = len(found) - MAX_WARNINGS_OF_A_KIND
+    return [f"{track.path}: and {rest} more {kind} like these"] if rest > 0 else []
+
+
 def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]:
     """Warnings for recording gaps and elevation spikes, each saying where."""
     messages = []
     step = np.diff(track.distance_m)
-    for i in np.flatnonzero(step > settings.gap_warning_m)[:10]:
-        where = f"point {i + 1} to {i + 2} (km {track.distance_m[i] / 1000:.2f})"
+    breaks = set() if track.segment_starts is None else set(track.segment_starts.tolist())
+    gaps = np.flatnonzero(step > settings.gap_warning_m)
+    for i in gaps[:MAX_WARNINGS_OF_A_KIND]:
+        where = f"{track.point_kind}s {track.number(i)} to {track.number(i + 1)} (km {track.distance_m[i] / 1000:.2f})"
         if track.lat_deg is not None:
             where += f" near lat {track.lat_deg[i]:.5f}, lon {track.lon_deg[i]:.5f}"
-        messages.append(f"{track.path}: {where}: gap of {step[i]:.0f} m between points")
+        what = f"gap of {step[i]:.0f} m between points"
+        if i + 1 in breaks:
+            what += " where a new track segment begins (raced as a straight road)"
+        messages.append(f"{track.path}: {where}: {what}")
+    messages += _more(track, gaps, "gaps")
     grade = np.abs(np.diff(track.elevation_m)) / np.maximum(step, 1.0)
     rise = np.abs(np.diff(track.elevation_m))
-    for i in np.flatnonzero((grade > settings.spike_warning_grade) & (rise > 5.0))[:10]:
-        messages.append(f"{track.path}: point {i + 2} (km {track.distance_m[i + 1] / 1000:.2f}): "
+    spikes = np.flatnonzero((grade > settings.spike_warning_grade) & (rise > 5.0))
+    for i in spikes[:MAX_WARNINGS_OF_A_KIND]:
+        messages.append(f"{track.path}: {track.where(i + 1)} (km {track.distance_m[i + 1] / 1000:.2f}): "
                         f"elevation jumps {track.elevation_m[i + 1] - track.elevation_m[i]:+.1f} m "
                         f"over {step[i]:.1f} m, likely a spike")
+    messages += _more(track, spikes, "elevation jumps")
+    if track.kind == "gpx" and np.ptp(track.elevation_m) == 0.0:
+        # A route planner's export without heights writes <ele>0</ele> at every point.
+        messages.append(f"{track.path}: every point is at {track.elevation_m[0]:g} m: the file likely has no "
+                        "real elevation, and the course is raced as flat")
     for m in messages:
         log.warning(m)
     return messages
@@ -367,7 +433,7 @@ def grid_course(track: RawTrack, settings: CourseSettings) -> pd.DataFrame:
         heading = geo.initial_bearing_deg(lat[:-1], lon[:-1], lat[1:], lon[1:])
         heading = np.append(heading, heading[-1])
         out["lat_deg"] = np.interp(grid, d, lat)
-        out["lon_deg"] = np.interp(grid, d, lon)
+        out["lon_deg"] = geo.interp_longitude_deg(grid, d, lon)
         out["elevation_m"] = elevation
         out["east_m"] = np.interp(grid, d, east)
         out["north_m"] = np.interp(grid, d, north)

@@ -23,6 +23,24 @@ class InputError(Exception):
 _transaction: contextvars.ContextVar = contextvars.ContextVar("ttpace_outputs", default=None)
 
 
+#: Extensions an output stem may be given with (``--figure fig.png``): replaced, not kept.
+OUTPUT_EXTENSIONS = (".png", ".svg", ".pdf", ".csv", ".md")
+
+
+def output_path(stem, extension: str) -> Path:
+    """The file ``stem`` + ``extension`` [".png", ...] of an output given without extension.
+
+    A dot in a stem is part of its name: ``ganna.tt-v2`` is ``ganna.tt-v2.png`` (a plain
+    ``with_suffix`` made it ``ganna.png``, so a v1 and a v2 wrote over each other, and a
+    course "stage.1" drew its three figures into one file); a stem given with one of
+    :data:`OUTPUT_EXTENSIONS` has it replaced (``fig.png`` is ``fig.svg`` for the SVG).
+    """
+    stem = Path(stem)
+    if stem.suffix.lower() in OUTPUT_EXTENSIONS:
+        return stem.with_suffix(extension)
+    return stem.with_name(stem.name + extension)
+
+
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary path beside ``path``; move it into place only on success.

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import geo
 from .errors import InputError, atomic_output
 
 log = logging.getLogger(__name__)
@@ -200,7 +201,7 @@ def course_bytes(plan: pd.DataFrame, steps: pd.DataFrame, course: pd.DataFrame, 
                         "altitude": float(elev[i])})
     at = steps["start_m"].to_numpy(float)  # each step's start, between grid points if need be
     at_lat = _semicircles(np.interp(at, dist, course["lat_deg"]))
-    at_lon = _semicircles(np.interp(at, dist, course["lon_deg"]))
+    at_lon = _semicircles(geo.interp_longitude_deg(at, dist, course["lon_deg"]))
     at_when = _fit_times(plan_time_s(plan, at, trace))
     for j, row in enumerate(steps.itertuples()):
         enc.write_mesg({"mesg_num": mesg["COURSE_POINT"], "message_index": j, "timestamp": at_when[j],

@@ -126,3 +126,16 @@ def interp_angle_deg(x, xp, angle_deg):
     s = np.interp(x, xp, np.sin(rad))
     c = np.interp(x, xp, np.cos(rad))
     return np.degrees(np.arctan2(s, c)) % 360.0
+
+
+def interp_longitude_deg(x, xp, lon_deg):
+    """Linear interpolation of longitudes the short way round [deg, -180..180).
+
+    Across the antimeridian (179.9° then -179.9°) plain interpolation ran the long way,
+    through 90, 0, -90, between two points 20 km apart; within -180..180 the values are
+    plain interpolation's, bit for bit (180 is given as -180: a FIT file's longitude, in
+    signed 32-bit semicircles, has no +180).
+    """
+    # In degrees, so that a track that never crosses is left as it was, to the last bit.
+    out = np.interp(x, xp, np.unwrap(np.asarray(lon_deg, float), period=360.0))
+    return np.where(out >= 180.0, out - 360.0, np.where(out < -180.0, out + 360.0, out))

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .errors import atomic_output  # noqa: E402
+from .errors import atomic_output, output_path  # noqa: E402
 
 
 def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None):
@@ -36,7 +36,7 @@ def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None):
             md = {"Creator": f"ttpace {__version__}", "Subject": described}
         else:
             md = None
-        with atomic_output(stem.with_suffix(f".{fmt}")) as tmp:
+        with atomic_output(output_path(stem, f".{fmt}")) as tmp:
             fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight", metadata=md)
     plt.close(fig)
 

@@ -11,7 +11,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .errors import InputError, atomic_output
+from .errors import InputError, atomic_output, output_path
 
 
 def read_text_csv(path, what, comment_lines=False, **read_csv_kwargs) -> pd.DataFrame:
@@ -113,8 +113,8 @@ def write_json(obj, path) -> None:
 def write_csv_md(df: pd.DataFrame, stem, floatfmt=".6g") -> None:
     """``stem.csv`` and ``stem.md`` (blank cells for missing values)."""
     stem = Path(stem)
-    with atomic_output(stem.with_suffix(".csv")) as tmp:
+    with atomic_output(output_path(stem, ".csv")) as tmp:
         df.to_csv(tmp, index=False, float_format="%.6g")
-    with atomic_output(stem.with_suffix(".md")) as tmp:
+    with atomic_output(output_path(stem, ".md")) as tmp:
         shown = df.astype(object).where(df.notna(), "")
         tmp.write_text(shown.to_markdown(index=False, floatfmt=floatfmt) + "\n")
