@@ -36,6 +36,18 @@ at 1.2x the cost; the Tokyo benchmark's 10,000 races change by under 8.1e-5 betw
 On the worst case more steps a cell converge on solve_ivp (4.1e-4, 3.5e-4, 8.9e-5,
 2.8e-5 at 1, 2, 4, 8): at 1 and 2 most of the error is the adaptive steps' tolerance on
 the steep ramps, at 4 and more the fixed steps take over.
+An independent reference (a helper's, written from DESIGN.md: in road distance, DOP853 at
+rtol 1e-10, events at every switch) over 60 random 6-7 km courses mixing 15-30 % ramps,
+-8 to -20 % descents (coasting), 8-20 m hairpins with braking, random wind and race-day air,
+50-95 kg, 200-600 W, all three fatigue models and both physics profiles: at most 1.6e-4,
+halving at most 7.3e-5 (6.7e-4 and 4.4e-4 before two mends it found: a step across the top
+pedalling speed, and one across a ramp's slow equilibrium, each now a test of
+tests/test_simulate.py); 96
+flat-then-ramp courses at 10-25 % and 1.05-3x the stall power: 4.7e-4, halving 2.4e-4.
+Where the bounds were measured not to hold: a race of two 10 m cells at 20 % (1,000 W then
+100 W, 7.3 s): 3.5e-3, the adaptive steps' tolerance over a few seconds (``step_tolerance``
+1e-3: 2.4e-4); a 20 % climb after a -15 % descent with the grid offset by 3.3 m: 7.1e-4
+against solve_ivp, but 5.4e-4 between one and two steps a cell.
 
 Corners and braking: the speed never exceeds the course's envelope (see
 :func:`ttpace.physics.speed_envelope_mps`), ``min(cap_c, sqrt(v_next² + 2 a_b (L − x)))``
@@ -138,20 +150,38 @@ def _bound(x, h, cap, next2, b2):
 def _step(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vmax, h, b_mid, b_end, v_stall):
     """One midpoint step of length h [m]; returns (v1, dt, e1, work, coast_m, err, e_raw, stiff).
 
-    See :func:`_step_inv`, which this calls with inv_v = 1/v."""
+    See :func:`_step_inv`, which this calls with inv_v = 1/v and the equilibrium check on
+    (the substeps' and the adaptive steps' own: off the fast loop, where it costs nothing)."""
     v1, dt, e1, work, coast, err, e_raw, stiff, _ = _step_inv(v, 1.0 / v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa,
-                                                              wc2, fgr, inv_mi, eta, vmax, h, b_mid, b_end, v_stall)
+                                                              wc2, fgr, inv_mi, eta, vmax, h, b_mid, b_end, v_stall,
+                                                              check_equilibrium=True)
     return v1, dt, e1, work, coast, err, e_raw, stiff
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _step_inv(v, inv_v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vmax, h, b_mid, b_end,
-              v_stall, crosswind=True, may_coast=True):
+              v_stall, crosswind=True, may_coast=True, check_equilibrium=False):
     """One midpoint step of length h [m] from v, with inv_v = 1/v given (the fast path carries
     it from the step before: one division a step fewer); returns (v1, dt, e1, work, coast_m,
     err, e_raw, stiff, 1/v1).
 
     err is |v1 − v_Euler| [m/s], the error estimate.
+
+    ``stiff`` also flags a step across an equilibrium of dv/ds, which the exact solution
+    never crosses (the cell's numbers are constant): the midpoint's slope can equal the
+    start's across the minimum of dv/ds = a(v)/v at low speed, so the estimate says nothing
+    there (a 5 m step from 2.55 to 0.76 m/s, below the ramp's equilibrium of 1.00 m/s, was
+    taken: +1.3e-3 on the race). Everywhere a step changing the speed by more than half is
+    flagged: with no wind dv/ds is monotonic between the equilibrium v_eq and 2 v_eq
+    (``a/v = A/v² − G/v − K v`` has ``d/dv < 0`` there), so a step that overshoots it from
+    below 2 v_eq is seen by the estimate and the stiffness test, and one from above changes
+    the speed by more than half. With ``check_equilibrium`` (a compile-time constant) the
+    sign of the acceleration at v1 is checked too: it cost a sixth of the kernel's time in the
+    fast loop (the benchmark's batch, one thread, alternating runs: 23,200-24,900 races/s
+    without it, 18,400-20,700 with it), so it is left to the substeps and the adaptive steps,
+    where the first test sends such steps; the first test's own cost is within the machine's
+    noise (17,000-24,900 races/s before both, 21,300-24,500 after, the batch's finishing
+    times unchanged).
 
     (rc, rl) are the fatigue rates of the planned power, (rc0, rl0) those of 0 W, which
     apply while the rider coasts."""
@@ -172,6 +202,11 @@ def _step_inv(v, inv_v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, in
     # the midpoint rule's stability needs < 2): near the slow equilibrium of a steep ramp.
     stiff = (abs(fm - f0) > 0.5 * abs(f0) + 1e-9) & (vm < b_mid) & (v1 < b_end)  # not where the cap holds v
     inv_v1 = 1.0 / v1
+    free = (v1 < b_end) & (v1 > v_stall)  # not held by a cap or the stall clamp
+    stiff = stiff | ((abs(v1 - v) > 0.5 * v) & free)
+    if check_equilibrium:
+        a1 = _accel(v1, inv_v1, pe, kk, wa, wc2, fgr, inv_mi, eta, crosswind)
+        stiff = stiff | ((f0 * a1 < 0.0) & (abs(v1 - v) > 1e-3 * v) & free)
     dt = h * (inv_v + 4.0 * inv_vm + inv_v1) * (1.0 / 6.0)
     r_c = rc0 if coasting else rc
     r_l = rl0 if coasting else rl
@@ -270,8 +305,15 @@ def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, e
                 xc = h_cell - (vmax * vmax - next2) / b2
                 if x < xc < xe and v1 == _bound(xe, h_cell, cap, next2, b2):
                     frac = max(frac, (xc - x) / h)
-            if frac < 0.99 and frac * h > _MIN_STEP_M:
-                h_try = h * frac * 1.001  # cut the step where the rider starts or stops pedalling
+            if frac < 0.99:
+                if frac * h > _MIN_STEP_M:
+                    h_try = h * frac * 1.001  # cut the step where the rider starts or stops pedalling
+                    continue
+                # The switch is within a millimetre (a cut aimed at it fell just short, v(x)
+                # being curved): switch here. Taking the step whole rode up to a cell on the
+                # wrong side of it, coasting up a 16 % climb (4e-3 of the time, helper's sweep).
+                a_coast = _accel(vmax, 1.0 / vmax, 0.0, k * tuck, wa, wc2, fgr, inv_mi, eta)
+                v = vmax if v > vmax or a_coast < 0.0 else np.nextafter(vmax, np.inf)
                 continue
         if (v < vmax < v1 and _accel(vmax, 1.0 / vmax, 0.0, k * tuck, wa, wc2, fgr, inv_mi, eta) < 0.0) or \
                 (v1 < vmax < v and _accel(vmax, 1.0 / vmax, min(p, p_exh) if e1 <= 0.0 else p, k, wa, wc2, fgr,
