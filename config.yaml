@@ -16,6 +16,8 @@ course:
   radius_points: 7
   path_smoothing_m: 20
   min_segment_length_m: 800
+  gap_warning_m: 500
+  spike_warning_grade: 0.35
 
 model:
   physics: realistic
@@ -35,7 +37,7 @@ weather:
 optimizer:
   method: best
   seed: 2229048
-  levels: {count: 10, low_cp_fraction: 0.8, high_cp_fraction: 1.35}
+  levels: {count: 10, low_cp_fraction: 0.8, high_cp_fraction: 1.35, power_w: null}
   tree: {n: 1000, k: 10}
 
 # The paper's analyses (wind grid, random winds, rain, missed targets, strategies,

@@ -12,7 +12,7 @@ tracks_dirs: [data/tracks, ../shared/data/courses]
 # riderman-bad-duerrheim-itt (the same rules on another real course; tokyo2020-men-itt is
 # still gridded for the convergence study and, with the other two validation courses, for
 # the validation, which tracks_dirs above brings in whatever `courses` says). Every rule
-# of the full run still runs (the same 22 rules, `all` included, three of them `use rule`
+# of the full run still runs (the same 23 rules, `all` included, three of them `use rule`
 # copies), on 103 jobs instead of 176 (`snakemake -n` on a clean checkout, with and
 # without this file). When it was 101 jobs against 251, their benchmarks from a full CI
 # run added up to 796 s of job time against 2,060 s (19 min on 2 cores); most jobs take

@@ -29,6 +29,16 @@ def test_shipped_config_is_the_documented_defaults():
     assert C.load(shipped()).model_dump() == C.Config().model_dump()
     assert set(shipped()) >= {"course", "model", "weather", "optimizer", "studies", "report"}
 
+    # ... and every key, so a reader sees all there is to set (three were left out:
+    # course.gap_warning_m, course.spike_warning_grade, optimizer.levels.power_w). A weather
+    # scenario's air is the model's unless it says otherwise: those keys are the scenario's to add.
+    def keys(d, prefix=""):
+        return {k for name, v in d.items() for k in
+                {prefix + name} | (keys(v, f"{prefix}{name}.") if isinstance(v, dict) else set())}
+
+    unsaid = {k for k in keys(C.Config().model_dump()) - keys(shipped()) if not k.startswith("weather.")}
+    assert not unsaid
+
 
 def test_shipped_configs_pass_the_schema_and_the_model():
     ci = copy.deepcopy(shipped())

@@ -86,10 +86,10 @@ def tree_search(model: RaceModel, levels, n=1000, k=10, rng=None) -> Plan:
     all 1,000 random plans exhaust him, from the line or after the tree's own first 4
     or 16 segments), so the score sees the speed a higher level buys and not the energy
     it costs. The plan then spends everything on the first climbs (empty at km 10.2)
-    and rides the exhausted power (422 W) for much of the rest: 3,420.9 s (n = 1000),
-    slower than even pacing (3,407.5 s at 475.6 W, ``pacing_rules.even_pacing``), 22 s
-    slower than the gradient rule (3,398.9 s) and 28 s slower than the DP with refinement
-    (3,392.9 s).
+    and rides the exhausted power (422 W) for much of the rest: 3,420.6 s (n = 1000),
+    slower than even pacing (3,407.5 s at 475.6 W, ``pacing_rules.even_pacing``), 23 s
+    slower than the gradient rule (3,397.5 s) and 29 s slower than the DP with refinement
+    (3,391.8 s).
     It stays as the paper's method; ``best`` is the default.
     """
     t0 = time.perf_counter()
@@ -198,8 +198,8 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
     Each round races, in one batch, every move of +δ on one segment and −δ on another,
     and every single ±δ; δ halves when none is faster, or when the round gained less
     than ``min_gain`` of the time (on Tokyo the rounds after the first few of a δ
-    crawl along the edge of exhaustion, a few ms each: 60 of 93 rounds for 0.1 s
-    of 2.6 s; the smaller δ then carries on there). The last δ runs until no move is
+    crawl along the edge of exhaustion, a few ms each: before this rule, 60 of 93 rounds
+    for 0.1 s of 2.6 s; the smaller δ then carries on there). The last δ runs until no move is
     faster, so the plan returned is a local optimum at that δ. The faster moves are then
     followed up in a second, small batch: the best few repeated 2 to 8 times (a line
     search along the move: the same pair often wins many rounds in a row), and the
