@@ -350,3 +350,49 @@ def test_a_dot_in_a_name_is_part_of_the_figures_names(tmp_path):
     assert cli(["course", str(gpx), "-o", str(tmp_path / "c.parquet"), "--figures", str(tmp_path / "fig")]) == 0
     assert sorted(f.name for f in (tmp_path / "fig").iterdir()) == sorted(
         f"course-stage.1-{kind}.{ext}" for kind in ("3d", "radius", "segments") for ext in ("png", "svg"))
+
+
+def _timed_gpx(path, east, north, t):
+    lat, lon = enu_to_latlon(east, north)
+    start = pd.Timestamp("2026-06-01T08:00:00Z")
+    when = [(start + pd.Timedelta(seconds=s)).isoformat() for s in t]
+    pts = "".join(f'<trkpt lat="{a}" lon="{o}"><ele>{50 + i / 100}</ele><time>{w}</time></trkpt>'
+                  for i, (a, o, w) in enumerate(zip(lat, lon, when)))
+    path.write_text('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                    f"<trk><trkseg>{pts}</trkseg></trk></gpx>")
+    return path
+
+
+def test_a_ride_standing_still_is_said_with_the_road_its_scatter_makes(tmp_path):
+    """A head unit's record of a standing start: 60 s of fixes scattered by 3 m, read as road."""
+    rng = np.random.default_rng(5)
+    still_t = np.arange(0.0, 60.0)
+    ride_t = 60.0 + np.arange(1.0, 201.0)
+    east = np.concatenate([rng.normal(0.0, 3.0, still_t.size).clip(-4.5, 4.5), 10.0 * (ride_t - 60.0)])
+    north = np.concatenate([rng.normal(0.0, 3.0, still_t.size).clip(-4.5, 4.5), np.zeros(ride_t.size)])
+    t = np.concatenate([still_t, ride_t])
+    track = C.read_gpx(_timed_gpx(tmp_path / "stop.gpx", east, north, t))
+    scatter_m = track.distance_m[59]  # the path length of the scatter, the reference
+    warned = [w for w in C.warn_gaps_and_spikes(track, C.CourseSettings()) if "stands still" in w]
+    assert len(warned) == 1 and "track points 1 to 60 (km 0.00)" in warned[0]
+    assert f"about {scatter_m:.0f} m of road" in warned[0] and "for 59 s" in warned[0]
+    # Riding, and a U-turn at 3 m/s (30 m out and back in 20 s), is not standing still.
+    s = np.concatenate([np.arange(0.0, 2000.0, 10.0), 2000.0 + 3.0 * np.arange(1, 11), 2030.0 - 3.0 * np.arange(1, 11)])
+    t = np.concatenate([np.arange(200.0), 200.0 + np.arange(1.0, 21.0)])
+    track = C.read_gpx(_timed_gpx(tmp_path / "ride.gpx", s, np.where(t >= 210, 1.0, 0.0), t))
+    assert not [w for w in C.warn_gaps_and_spikes(track, C.CourseSettings()) if "stands still" in w]
+
+
+def test_a_route_whose_road_is_in_garmin_extensions_is_warned_about(tmp_path):
+    rpt = '<gpxx:rpt lat="45.005" lon="7.0"/>'
+    ext = ('<extensions><gpxx:RoutePointExtension xmlns:gpxx="http://www.garmin.com/xmlschemas/GpxExtensions/v3">'
+           f"{rpt}</gpxx:RoutePointExtension></extensions>")
+    route = GOOD_TRK.replace("trkpt", "rtept").replace("<ele>1</ele>", f"<ele>1</ele>{ext}", 1)
+    f = tmp_path / "basecamp.gpx"
+    f.write_text('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                 f"<rte>{route}</rte></gpx>")
+    warned = C.build_course(f)[2]["warnings"]
+    assert any("between its 2 points is in 1 <gpxx:rpt>" in w for w in warned), warned
+    plain = tmp_path / "plain.gpx"
+    plain.write_text(f.read_text().replace(ext, ""))
+    assert not any("gpxx:rpt" in w for w in C.build_course(plain)[2]["warnings"])

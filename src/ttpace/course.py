@@ -61,6 +61,10 @@ class RawTrack:
     #: Indices of the points that begin a new track segment (a head unit's pause, or a
     #: file joined by hand): the road between is not recorded, and is raced straight.
     segment_starts: np.ndarray | None = None
+    #: Seconds since the first point, where every point has a <time> (a ride's record).
+    time_s: np.ndarray | None = None
+    #: Warnings about the file as a whole, found while reading it.
+    notes: tuple[str, ...] = ()
 
     def number(self, i: int) -> int:
         return int(self.point_number[i]) if self.point_number is not None else i + 1
@@ -90,6 +94,9 @@ def read_gpx(path) -> RawTrack:
     if root.tag.rsplit("}", 1)[-1] != "gpx":
         raise InputError(path, "root element", f"valid XML but not GPX (root element <{root.tag}>)")
     in_file = _check_gpx_points(path, root)
+    # Garmin BaseCamp and some planners keep a route's road between its via points in
+    # <gpxx:rpt> extensions, which gpxpy does not read: the course is then straight lines.
+    shaped = sum(1 for el in root.iter() if isinstance(el.tag, str) and el.tag.rsplit("}", 1)[-1] == "rpt")
     del root  # a tree of a million points is a gigabyte, and gpxpy builds its own
     # UTF-16 (with its byte-order mark, as some Windows tools write GPX) is valid XML too.
     utf16 = text.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
@@ -120,6 +127,13 @@ def read_gpx(path) -> RawTrack:
                          "that the GPX reader does not take; save it with the GPX namespace as the default")
     else:
         raise InputError(path, "", "the GPX has no track or route points")
+    times = [p.time for p in points]
+    time_s = None
+    if all(t is not None for t in times):
+        try:
+            time_s = np.array([(t - times[0]).total_seconds() for t in times])
+        except TypeError:  # times with and without a zone: not comparable, and not needed
+            time_s = None
     lat = np.array([p.latitude for p in points], dtype=float)
     lon = np.array([p.longitude for p in points], dtype=float)
     ele = np.array([np.nan if p.elevation is None else p.elevation for p in points], dtype=float)
@@ -153,7 +167,13 @@ def read_gpx(path) -> RawTrack:
     step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
     distance = np.concatenate([[0.0], np.cumsum(step)])
     _check_length(path, distance)
-    return RawTrack(path, lat, lon, ele, distance, "gpx", source, number, np.flatnonzero(starts_segment))
+    notes = ()
+    if source == "route point" and shaped:
+        notes = (f"{path}: the route's road between its {len(points)} points is in {shaped} <gpxx:rpt> extension "
+                 "points, which ttpace does not read: it is raced straight from point to point, shorter and with "
+                 "no corners; export the route as a track",)
+    return RawTrack(path, lat, lon, ele, distance, "gpx", source, number, np.flatnonzero(starts_segment),
+                    None if time_s is None else time_s[keep], notes)
 
 
 def _check_gpx_points(path, root) -> int:
@@ -253,9 +273,49 @@ def _more(track, found, kind):
     return [f"{track.path}: and {rest} more {kind} like these"] if rest > 0 else []
 
 
+#: A ride's record stands still where its fixes stay within this box [m] for this long [s]:
+#: a standing receiver scatters by 3-5 m (see :func:`path_radius_m`); a rider moving at a
+#: walking pace leaves a 10 m box in 10 s.
+STILL_BOX_M, STILL_WINDOW_S = 10.0, 30.0
+#: Road made of the scatter below which a stop is not worth a word [m].
+STILL_WARNING_M = 10.0
+
+
+def _standing_still(track: RawTrack) -> list[str]:
+    """Warnings where a recorded ride stood still (a start, a traffic light), its GPS scatter
+    then read as road: a head unit's 10 Hz record of a standing start made 3,000 m of road
+    3,541 m, and its random headings corners of 1-6 m radius."""
+    t = track.time_s
+    if t is None or track.lat_deg is None or t.size < 3 or np.any(np.diff(t) < 0):
+        return []
+    east, north, _ = geo.local_enu_m(track.lat_deg, track.lon_deg, track.elevation_m, track.lat_deg[0],
+                                     track.lon_deg[0], track.elevation_m[0])
+    frame = pd.DataFrame({"e": east, "n": north}, index=pd.to_datetime(t, unit="s"))
+    box = frame.rolling(f"{STILL_WINDOW_S:g}s", closed="both")
+    span = np.maximum((box.max() - box.min())["e"].to_numpy(), (box.max() - box.min())["n"].to_numpy())
+    # A window ending at i (of at least STILL_WINDOW_S of record) inside the box: all its points stood still.
+    start = np.searchsorted(t, t - STILL_WINDOW_S, side="left")
+    still_end = (span < STILL_BOX_M) & (t - t[start] >= 0.999 * STILL_WINDOW_S)
+    still = np.zeros(t.size + 1, int)
+    for i in np.flatnonzero(still_end):  # mark [start, i]
+        still[start[i]] += 1
+        still[i + 1] -= 1
+    still = np.cumsum(still)[:-1] > 0
+    messages = []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(int), [0]])))
+    for a, b in zip(edges[::2], edges[1::2] - 1):
+        road = track.distance_m[b] - track.distance_m[a]
+        if road >= STILL_WARNING_M:
+            messages.append(f"{track.path}: {track.point_kind}s {track.number(a)} to {track.number(b)} "
+                            f"(km {track.distance_m[a] / 1000:.2f}): the ride stands still for {t[b] - t[a]:.0f} s "
+                            f"(its fixes within {STILL_BOX_M:g} m), and the GPS scatter there makes about "
+                            f"{road:.0f} m of road, with corners; trim the file where the rider stood")
+    return messages
+
+
 def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]:
     """Warnings for recording gaps and elevation spikes, each saying where."""
-    messages = []
+    messages = list(track.notes)
     step = np.diff(track.distance_m)
     breaks = set() if track.segment_starts is None else set(track.segment_starts.tolist())
     gaps = np.flatnonzero(step > settings.gap_warning_m)
@@ -276,6 +336,7 @@ def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]
                         f"elevation jumps {track.elevation_m[i + 1] - track.elevation_m[i]:+.1f} m "
                         f"over {step[i]:.1f} m, likely a spike")
     messages += _more(track, spikes, "elevation jumps")
+    messages += _standing_still(track)
     if track.kind == "gpx" and np.ptp(track.elevation_m) == 0.0:
         # A route planner's export without heights writes <ele>0</ele> at every point.
         messages.append(f"{track.path}: every point is at {track.elevation_m[0]:g} m: the file likely has no "
