@@ -2,6 +2,7 @@
 plans by distance raced on their own rows, determinism, and the config checked by Snakemake."""
 
 import json
+import logging
 import os
 import subprocess
 import sys
@@ -104,6 +105,19 @@ def test_two_courses_of_one_name_in_two_folders_are_refused(tmp_path):
     (b / "loop.profile.csv").write_text("distance_m,elevation_m\n0,0\n1000,0\n")
     # A GPX and a profile of one name are two courses, the profile renamed.
     assert C.discover_courses([a, b]) == {"loop": str(a / "loop.gpx"), "loop-profile": str(b / "loop.profile.csv")}
+
+
+def test_a_file_in_a_tracks_folder_that_is_no_course_is_said(tmp_path, caplog):
+    """A course.gpx.gz in data/tracks was left out of the run without a word."""
+    straight_gpx(tmp_path / "loop.gpx")
+    (tmp_path / "hills.gpx.gz").write_bytes(b"\x1f\x8b")
+    (tmp_path / "notes.txt").write_text("x")
+    (tmp_path / ".DS_Store").write_text("x")  # hidden files are an editor's or a system's, not the user's
+    with caplog.at_level(logging.WARNING, logger="ttpace"):
+        assert list(C.discover_courses([tmp_path])) == ["loop"]
+    said = [r.getMessage() for r in caplog.records]
+    assert len(said) == 2 and said[0].startswith(str(tmp_path / "hills.gpx.gz")) and said[0].endswith("unpack it first")
+    assert "notes.txt: left out: not a course" in said[1]
 
 
 # ------------------------------------------------------------ all or nothing

@@ -752,6 +752,9 @@ def discover_courses(directories) -> dict[str, str]:
             elif f.name.endswith(".profile.csv") and f.is_file():
                 kind, table = "profile", profiles
             else:
+                if f.is_file() and not f.name.startswith("."):  # a .gpx.gz was left out without a word
+                    hint = "; unpack it first" if f.suffix.lower() in (".gz", ".zip", ".bz2", ".xz") else ""
+                    log.warning("%s: left out: not a course (a course is NAME.gpx or NAME.profile.csv)%s", f, hint)
                 continue
             name = course_name(f)
             if not is_result_name(name):
