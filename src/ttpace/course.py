@@ -55,7 +55,7 @@ class RawTrack:
     kind: str  # "gpx" or "profile"
     #: What a point is in the file ("track point", "route point", "row") and each point's
     #: number there, for messages (counted before repeated points are dropped, as an editor
-    #: counts them: a spike after 1,000 repeats was said at point 501 of its 1,501).
+    #: counts them: after 1,000 repeated points a spike was said 1,000 points early).
     point_kind: str = "point"
     point_number: np.ndarray | None = None
     #: Indices of the points that begin a new track segment (a head unit's pause, or a
