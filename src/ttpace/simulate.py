@@ -42,8 +42,8 @@ rtol 1e-10, events at every switch) over 60 random 6-7 km courses mixing 15-30 %
 50-95 kg, 200-600 W, all three fatigue models and both physics profiles: at most 1.6e-4,
 halving at most 7.3e-5 (6.7e-4 and 4.4e-4 before two mends it found: a step across the top
 pedalling speed, and one across a ramp's slow equilibrium, each now a test of
-tests/test_simulate.py); 96
-flat-then-ramp courses at 10-25 % and 1.05-3x the stall power: 4.7e-4, halving 2.4e-4.
+tests/test_simulate.py); 96 flat-then-ramp courses at 10-25 % and 1.05-3x the stall
+power: 4.7e-4, halving 2.4e-4.
 Where the bounds were measured not to hold: a race of two 10 m cells at 20 % (1,000 W then
 100 W, 7.3 s): 3.5e-3, the adaptive steps' tolerance over a few seconds (``step_tolerance``
 1e-3: 2.4e-4); a 20 % climb after a -15 % descent with the grid offset by 3.3 m: 7.1e-4
@@ -151,7 +151,7 @@ def _step(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, 
     """One midpoint step of length h [m]; returns (v1, dt, e1, work, coast_m, err, e_raw, stiff).
 
     See :func:`_step_inv`, which this calls with inv_v = 1/v and the equilibrium check on
-    (the substeps' and the adaptive steps' own: off the fast loop, where it costs nothing)."""
+    (the substeps' and the adaptive steps' own: off the fast loop, where its cost is small)."""
     v1, dt, e1, work, coast, err, e_raw, stiff, _ = _step_inv(v, 1.0 / v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa,
                                                               wc2, fgr, inv_mi, eta, vmax, h, b_mid, b_end, v_stall,
                                                               check_equilibrium=True)
