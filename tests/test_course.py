@@ -165,6 +165,8 @@ BAD = {
     "prefixed.gpx": ('<?xml version="1.0"?><g:gpx version="1.1" xmlns:g="http://www.topografix.com/GPX/1/1">'
                      "<g:trk><g:trkseg>" + GOOD_TRK.replace("trkpt", "g:trkpt").replace("ele>", "g:ele>")
                      + "</g:trkseg></g:trk></g:gpx>", "the GPX's 2 points carry a namespace prefix"),
+    "noseg.gpx": ('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
+                  f"<trk>{GOOD_TRK}</trk></gpx>", "points are not inside a <trkseg>"),
     "tworte.gpx": ('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
                    + 2 * ("<rte>" + GOOD_TRK.replace("trkpt", "rtept") + "</rte>") + "</gpx>", "has 2 routes"),
 }
@@ -221,6 +223,14 @@ def test_a_break_between_track_segments_is_said_as_such(tmp_path):
     paused = C.build_course(_segments_gpx(tmp_path / "paused.gpx", [road, again]))
     assert paused[2]["warnings"] == []
     assert paused[0]["distance_m"].iloc[-1] == pytest.approx(1980.0, abs=0.1)  # the repeated point dropped
+    # A break shorter than gap_warning_m is said too, and one whose first point repeats the
+    # last one's is said at the jump after it (it read as a plain gap).
+    near = [(e + 1300.0, z) for e, z in road]
+    said = C.build_course(_segments_gpx(tmp_path / "near.gpx", [road, near]))[2]["warnings"]
+    assert len(said) == 1 and "gap of 310 m" in said[0] and "new track segment begins" in said[0]
+    repeated = [road[-1]] + near
+    said = C.build_course(_segments_gpx(tmp_path / "repeated.gpx", [road, repeated]))[2]["warnings"]
+    assert len(said) == 1 and "track points 100 to 102" in said[0] and "new track segment begins" in said[0]
 
 
 def test_a_gpx_at_one_height_everywhere_is_warned_about(tmp_path):
@@ -361,6 +371,30 @@ def _timed_gpx(path, east, north, t):
     path.write_text('<?xml version="1.0"?><gpx version="1.1" xmlns="http://www.topografix.com/GPX/1/1">'
                     f"<trk><trkseg>{pts}</trkseg></trk></gpx>")
     return path
+
+
+def test_a_track_beside_routes_is_the_course(tmp_path):
+    """Planners export a track and routes: two routes beside one track were refused."""
+    route = "<rte>" + GOOD_TRK.replace("trkpt", "rtept") + "</rte>"
+    f = tmp_path / "both.gpx"
+    f.write_text(_gpx(GOOD_TRK).replace("</gpx>", 2 * route + "</gpx>"))
+    course, _, meta = C.build_course(f)
+    assert course["distance_m"].iloc[-1] == pytest.approx(1111.95, abs=0.1)  # the track: 0.01° of latitude
+    assert meta["warnings"][0] == f"{f}: the file's 2 route(s) are left out: its track is the course"
+
+
+@pytest.mark.parametrize("every_s", [1.0, 4.0, 7.0])
+def test_a_stop_is_seen_whatever_the_recording_interval(every_s, tmp_path):
+    """Head units record every 1 s, or "smart", every few seconds: a stop of 120 s recorded
+    every 4 s or 7 s was not seen (no point fell exactly 30 s before another)."""
+    rng = np.random.default_rng(2)
+    t_still = np.arange(0.0, 120.0, every_s)
+    t_ride = 120.0 + np.arange(every_s, 400.0, every_s)
+    east = np.concatenate([rng.uniform(-2.0, 2.0, t_still.size), 8.0 * (t_ride - 120.0)])
+    north = np.concatenate([rng.uniform(-2.0, 2.0, t_still.size), np.zeros(t_ride.size)])
+    track = C.read_gpx(_timed_gpx(tmp_path / "stop.gpx", east, north, np.concatenate([t_still, t_ride])))
+    warned = [w for w in C.warn_gaps_and_spikes(track, C.CourseSettings()) if "stands still" in w]
+    assert len(warned) == 1 and f"track points 1 to {t_still.size} (km 0.00)" in warned[0]
 
 
 def test_a_ride_standing_still_is_said_with_the_road_its_scatter_makes(tmp_path):

@@ -300,10 +300,14 @@ def test_a_terminated_command_leaves_no_output(plan_files, tmp_path, monkeypatch
     import os
     import signal
 
+    from ttpace import cli as cli_module
     from ttpace import export
     from ttpace.errors import atomic_output
 
     def terminated(plan_path, course_path, fmt, output, *rest):
+        # Under a test runner that ran tests outside the main thread, main() sets no handler,
+        # and the signal would end the runner: say so instead.
+        assert signal.getsignal(signal.SIGTERM) is cli_module._terminated
         with atomic_output(output) as tmp:
             tmp.write_bytes(b"half a file")
             os.kill(os.getpid(), signal.SIGTERM)
@@ -317,3 +321,38 @@ def test_a_terminated_command_leaves_no_output(plan_files, tmp_path, monkeypatch
     assert capsys.readouterr().err == "ttpace: terminated; no output written\n"
     assert list(tmp_path.iterdir()) == []
     assert signal.getsignal(signal.SIGTERM) == before  # the caller's handler given back
+
+
+def test_a_signal_among_the_renames_waits_until_all_are_done(tmp_path, monkeypatch):
+    """SIGTERM while the outputs were renamed left the first new and the rest as hidden
+    temporaries, under a message that said no output was written."""
+    import os
+    import signal
+    import threading
+
+    from ttpace import cli as cli_module
+    from ttpace import provenance
+    from ttpace.errors import atomic_output
+
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signals are taken in the main thread only")
+    renamed = []
+
+    def replace_then_signal(src, dst):
+        os.rename(src, dst)
+        renamed.append(dst)
+        if len(renamed) == 1:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(provenance.os, "replace", replace_then_signal)
+    before = signal.signal(signal.SIGTERM, cli_module._terminated)
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            with provenance.all_or_nothing():
+                for name in ("a.csv", "b.csv", "c.csv"):
+                    with atomic_output(tmp_path / name) as tmp:
+                        tmp.write_text(name)
+    finally:
+        signal.signal(signal.SIGTERM, before)
+    assert info.value.outputs_written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv", "c.csv"]  # no temporaries

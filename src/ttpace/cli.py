@@ -738,12 +738,11 @@ def main(argv=None):
         return 2
     except BrokenPipeError:
         return 1
-    except _Terminated:
-        print("ttpace: terminated; no output written", file=sys.stderr)
-        return 128 + signal.SIGTERM
-    except KeyboardInterrupt:  # all_or_nothing has removed what was being written
-        print("ttpace: interrupted; no output written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # all_or_nothing has removed what was being written, or written it all
+        what = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+        done = "its outputs were written" if getattr(exc, "outputs_written", False) else "no output written"
+        print(f"ttpace: {what}; {done}", file=sys.stderr)
+        return 128 + signal.SIGTERM if isinstance(exc, _Terminated) else 130
     finally:
         if in_main_thread:
             signal.signal(signal.SIGTERM, signal.SIG_DFL if on_term is None else on_term)
@@ -758,6 +757,7 @@ class _Terminated(KeyboardInterrupt):
 
 
 def _terminated(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second SIGTERM ends the process at once
     raise _Terminated()
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import codecs
 import json
 import logging
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -106,13 +107,19 @@ def read_gpx(path) -> RawTrack:
         raise InputError(path, "", f"not a readable GPX file ({exc})") from None
     # One course a file: a second track or route is another ride or an alternative, and
     # joined to the first it made one course of both (two 10 km routes raced as 20 km).
-    tracks = [t for t in gpx.tracks if any(seg.points for seg in t.segments)]
-    routes = [r for r in gpx.routes if r.points]
-    for kind, found in (("tracks", tracks), ("routes", routes)):
+    # Numbered as in the file; a route beside a track is left out (planners export both).
+    tracks = [(i, t) for i, t in enumerate(gpx.tracks) if any(seg.points for seg in t.segments)]
+    routes = [(i, r) for i, r in enumerate(gpx.routes) if r.points]
+    for kind, found, join in (("tracks", tracks, "or join them as segments of one track"),
+                              ("routes", [] if tracks else routes, "or give it as a track")):
         if len(found) > 1:
-            names = ", ".join(repr(t.name) if t.name else f"#{i + 1}" for i, t in enumerate(found))
+            names = ", ".join(repr(t.name) if t.name else f"#{i + 1}" for i, t in found)
             raise InputError(path, "", f"the GPX has {len(found)} {kind} ({names}); a course is one track (or "
-                             "route): keep the one to race, or join them as segments of one track")
+                             f"route): keep the one to race, {join}")
+    notes = []
+    if tracks and routes:
+        notes.append(f"{path}: the file's {len(routes)} route(s) are left out: its track is the course")
+    tracks, routes = [t for _, t in tracks], [r for _, r in routes]
     segment_starts = []
     if tracks:
         segments = [seg.points for seg in tracks[0].segments if seg.points]
@@ -122,9 +129,12 @@ def read_gpx(path) -> RawTrack:
     elif routes:
         points = routes[0].points
         source = "route point"
-    elif in_file:  # <g:trkpt> in a valid GPX whose namespace has a prefix: gpxpy reads none
+    elif in_file and re.search(rb"<\w+:(trkpt|rtept)\b", text):  # a valid GPX whose namespace has a prefix
         raise InputError(path, "", f"the GPX's {in_file} points carry a namespace prefix (such as <g:trkpt>) "
                          "that the GPX reader does not take; save it with the GPX namespace as the default")
+    elif in_file:
+        raise InputError(path, "", f"the GPX's {in_file} points are not inside a <trkseg> of a <trk>, or an "
+                         "<rte>, where a GPX reader looks for them")
     else:
         raise InputError(path, "", "the GPX has no track or route points")
     times = [p.time for p in points]
@@ -156,24 +166,23 @@ def read_gpx(path) -> RawTrack:
         raise InputError(path, "", "the GPX has only one point; a course needs at least two")
     step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
     keep = np.concatenate([[True], step > 0.0])  # consecutive duplicates carry no course
-    starts_segment = np.zeros(lat.size, bool)
-    starts_segment[segment_starts] = True
-    # A segment that begins where the last one ended (a head unit's pause) is no break.
-    starts_segment &= keep
-    number = np.flatnonzero(keep) + 1
-    lat, lon, ele, starts_segment = lat[keep], lon[keep], ele[keep], starts_segment[keep]
+    kept = np.flatnonzero(keep)
+    number = kept + 1
+    # A segment whose first point repeats the last one's begins, in the course, at its next.
+    breaks = np.unique(np.searchsorted(kept, segment_starts))
+    breaks = breaks[(breaks > 0) & (breaks < kept.size)]
+    lat, lon, ele = lat[keep], lon[keep], ele[keep]
     if lat.size < 2:
         raise InputError(path, "", "all points are at the same place")
     step = geo.haversine_m(lat[:-1], lon[:-1], lat[1:], lon[1:])
     distance = np.concatenate([[0.0], np.cumsum(step)])
     _check_length(path, distance)
-    notes = ()
     if source == "route point" and shaped:
-        notes = (f"{path}: the route's road between its {len(points)} points is in {shaped} <gpxx:rpt> extension "
-                 "points, which ttpace does not read: it is raced straight from point to point, shorter and with "
-                 "no corners; export the route as a track",)
-    return RawTrack(path, lat, lon, ele, distance, "gpx", source, number, np.flatnonzero(starts_segment),
-                    None if time_s is None else time_s[keep], notes)
+        notes.append(f"{path}: the route's road between its {len(points)} points is in {shaped} <gpxx:rpt> "
+                     "extension points, which ttpace does not read: it is raced straight from point to point, "
+                     "shorter and with no corners; export the route as a track")
+    return RawTrack(path, lat, lon, ele, distance, "gpx", source, number, breaks,
+                    None if time_s is None else time_s[keep], tuple(notes))
 
 
 def _check_gpx_points(path, root) -> int:
@@ -276,31 +285,42 @@ def _more(track, found, kind):
 #: A ride's record stands still where its fixes stay within this box [m] for this long [s]:
 #: a standing receiver scatters by 3-5 m (see :func:`path_radius_m`); a rider moving at a
 #: walking pace leaves a 10 m box in 10 s.
-STILL_BOX_M, STILL_WINDOW_S = 10.0, 30.0
+STILL_BOX_M, STILL_WINDOW_S = 10.0, 30
 #: Road made of the scatter below which a stop is not worth a word [m].
 STILL_WARNING_M = 10.0
+#: A break between track segments longer than this is said [m]: more than a grid cell's
+#: road and than GPS scatter, so a head unit's pause, resumed where it stopped, is not.
+SEGMENT_BREAK_WARNING_M = 50.0
 
 
 def _standing_still(track: RawTrack) -> list[str]:
     """Warnings where a recorded ride stood still (a start, a traffic light), its GPS scatter
     then read as road: a head unit's 10 Hz record of a standing start made 3,000 m of road
-    3,541 m, and its random headings corners of 1-6 m radius."""
+    3,541 m, and its random headings corners of 1-6 m radius.
+
+    The positions are put on a 1 s clock (linear between fixes, so a head unit's irregular
+    "smart" recording, every 1-10 s, is judged as a regular one); a second is still where
+    the window of STILL_WINDOW_S around it stays inside the box, and so is every second of
+    that window. Times that go backwards say nothing of this, and leave it unchecked."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+
     t = track.time_s
     if t is None or track.lat_deg is None or t.size < 3 or np.any(np.diff(t) < 0):
         return []
+    clock = np.arange(t[0], t[-1] + 1e-9, 1.0)
+    if clock.size <= STILL_WINDOW_S:
+        return []
     east, north, _ = geo.local_enu_m(track.lat_deg, track.lon_deg, track.elevation_m, track.lat_deg[0],
                                      track.lon_deg[0], track.elevation_m[0])
-    frame = pd.DataFrame({"e": east, "n": north}, index=pd.to_datetime(t, unit="s"))
-    box = frame.rolling(f"{STILL_WINDOW_S:g}s", closed="both")
-    span = np.maximum((box.max() - box.min())["e"].to_numpy(), (box.max() - box.min())["n"].to_numpy())
-    # A window ending at i (of at least STILL_WINDOW_S of record) inside the box: all its points stood still.
-    start = np.searchsorted(t, t - STILL_WINDOW_S, side="left")
-    still_end = (span < STILL_BOX_M) & (t - t[start] >= 0.999 * STILL_WINDOW_S)
-    still = np.zeros(t.size + 1, int)
-    for i in np.flatnonzero(still_end):  # mark [start, i]
-        still[start[i]] += 1
-        still[i + 1] -= 1
-    still = np.cumsum(still)[:-1] > 0
+    width = STILL_WINDOW_S + 1
+    span = np.zeros(clock.size)
+    for x in (np.interp(clock, t, east), np.interp(clock, t, north)):
+        span = np.maximum(span, maximum_filter1d(x, width) - minimum_filter1d(x, width))
+    centre = span < STILL_BOX_M
+    half = STILL_WINDOW_S // 2
+    centre[:half] = centre[clock.size - half:] = False  # whole windows only
+    still_clock = maximum_filter1d(centre.astype(np.uint8), width) > 0
+    still = still_clock[np.clip(np.round(t - t[0]).astype(int), 0, clock.size - 1)]
     messages = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(int), [0]])))
     for a, b in zip(edges[::2], edges[1::2] - 1):
@@ -318,7 +338,8 @@ def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]
     messages = list(track.notes)
     step = np.diff(track.distance_m)
     breaks = set() if track.segment_starts is None else set(track.segment_starts.tolist())
-    gaps = np.flatnonzero(step > settings.gap_warning_m)
+    jumps = [b - 1 for b in breaks if step[b - 1] > SEGMENT_BREAK_WARNING_M]
+    gaps = np.union1d(np.flatnonzero(step > settings.gap_warning_m), np.array(jumps, int))
     for i in gaps[:MAX_WARNINGS_OF_A_KIND]:
         where = f"{track.point_kind}s {track.number(i)} to {track.number(i + 1)} (km {track.distance_m[i] / 1000:.2f})"
         if track.lat_deg is not None:

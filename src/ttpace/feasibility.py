@@ -3,7 +3,8 @@
 From the plan's trace (time and mean power of every cell of the course grid) the
 cumulative work is taken on a uniform 1 s time grid (exact: the power is
 constant within a cell, so the work is linear in time there), and the maximal
-mean power at every whole duration from 5 s to the race's length is the largest
+mean power at every whole duration from 5 s (from 1 s in a race shorter than 5 s)
+to the race's length is the largest
 difference of cumulative work over that many seconds, divided by it. Against the
 fitted Omni-PD curve at the same duration, the hardest effort is the duration
 where the plan asks most of the curve.

@@ -79,12 +79,54 @@ def all_or_nothing():
     if blocked is not None:
         _remove_all(pending)
         raise InputError(blocked, "", "is a folder; the output cannot be written there (nothing was written)")
-    for i, (tmp, target) in enumerate(pending):
-        try:
-            os.replace(tmp, target)
-        except OSError as exc:
-            _remove_all(pending[i:])
-            raise InputError(target, "", f"cannot be written ({exc.strerror})") from None
+    # Ctrl-C or SIGTERM among the renames left some outputs new and the rest as hidden
+    # temporaries: they wait until all are renamed (an interrupt then says so).
+    with _interrupts_held() as held:
+        for i, (tmp, target) in enumerate(pending):
+            try:
+                os.replace(tmp, target)
+            except OSError as exc:
+                _remove_all(pending[i:])
+                raise InputError(target, "", f"cannot be written ({exc.strerror})") from None
+        held.outputs_written = True
+
+
+class _Held:
+    outputs_written = False
+
+
+@contextlib.contextmanager
+def _interrupts_held():
+    """Hold SIGINT and SIGTERM back for the block; one that came meanwhile is handled at its
+    end, as it would have been, with ``outputs_written`` on the exception it raises.
+
+    Python takes signals in the main thread only (elsewhere this holds nothing), but the
+    process may have other threads (numba's), where the system may deliver one: so the
+    Python handlers are swapped, not the thread's signal mask."""
+    import signal
+    import threading
+
+    held = _Held()
+    if threading.current_thread() is not threading.main_thread():
+        yield held
+        return
+    came = []
+    before = {s: signal.signal(s, lambda signum, frame: came.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield held
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
+        if came:
+            handler = before[came[0]]
+            try:
+                if callable(handler):
+                    handler(came[0], None)
+                elif handler == signal.SIG_DFL:
+                    os.kill(os.getpid(), came[0])
+            except KeyboardInterrupt as exc:
+                exc.outputs_written = held.outputs_written
+                raise
 
 
 def _remove_all(pending):
