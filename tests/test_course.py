@@ -430,3 +430,17 @@ def test_a_route_whose_road_is_in_garmin_extensions_is_warned_about(tmp_path):
     plain = tmp_path / "plain.gpx"
     plain.write_text(f.read_text().replace(ext, ""))
     assert not any("gpxx:rpt" in w for w in C.build_course(plain)[2]["warnings"])
+
+
+def test_a_wall_steeper_than_any_street_is_warned_about(tmp_path):
+    """A 500 m wall at 45 % was planned (a crawl at 0.9 m/s) with no word: the steepest streets
+    are 35-37 %. 30 % (a real wall's grade) is not warned about; nor a 45 % grade over 20 m."""
+    s = np.arange(0.0, 4000.0, 10.0)
+    lat, lon = enu_to_latlon(np.zeros(s.size), s)
+    for grade, length_m, said in ((0.45, 500.0, True), (0.30, 500.0, False), (0.45, 20.0, False)):
+        ele = 100.0 + grade * np.clip(s - 2000.0, 0.0, length_m)
+        warned = [w for w in C.build_course(write_gpx(tmp_path / "w.gpx", lat, lon, ele))[2]["warnings"]
+                  if "steeper than any street" in w]
+        assert len(warned) == said, (grade, length_m, warned)
+        if said:
+            assert "km 2.00-2.50 climbs at up to 45 % over 50 m" in warned[0]

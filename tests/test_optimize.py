@@ -161,6 +161,10 @@ def test_the_levels_check_names_where_the_furthest_level_stalls():
         with pytest.raises(InputError) as err:
             check_reachable(model, levels)
         assert err.value.place == "80-140 W" and "segment 3 of course (km 2.00-3.00)" in err.value.problem, name
+        # Where in it: 140 W slows from 8.1 m/s at the wall's foot to the 0.5 m/s crawl
+        # within a few tens of metres (the trace's first cell at the stall speed).
+        at_km = float(err.value.problem.rsplit("at km ", 1)[1])
+        assert 2.0 < at_km < 2.1, name
     flat = RaceModel(make_course(3000, lambda d: 0 * d), segments(3000, 3), TT, ph.ModelParams(mass_kg=75.0))
     check_reachable(flat, levels)  # finishes: no error
 

@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy.optimize import brentq
+from conftest import REPO
 from test_simulate import make_course
 
 from ttpace import feasibility as fz
@@ -92,3 +93,27 @@ def test_default_plan_beats_both_rules(fatigue):
     checks = fz.plan_checks(model, plan.power_w)
     assert checks["saved_vs_even_s"] > 0 and checks["saved_vs_gradient_rule_s"] > 0
     assert checks["saved_vs_even_s"] == pytest.approx(checks["even_finish_time_s"] - plan.finish_time_s)
+
+
+def test_the_optimiser_never_loses_to_even_pacing_on_a_single_climb():
+    """A hill climb of one segment, 2.7 km at 10 % then 300 m at 25 % (a coach's run): the DP's
+    plan refined in steps down to 0.25 W stopped up to 0.25 W short of the highest power that
+    lasts, which the rules find by bisection, and lost 0.07 s to even pacing. Each rider here
+    has its own curve (the riders of data/riders), so the case is not one rider's accident."""
+    from ttpace.optimize import dynamic_programming, power_levels, refine
+    from ttpace.rider import fit_rider, read_card
+
+    course = make_course(3000, lambda d: np.where(d < 2700, 0.10 * d, 270 + 0.25 * (d - 2700)))
+    segs = pd.DataFrame({"segment_id": [1], "start_m": [0.0], "end_m": [3000.0], "mean_grade": [0.115]})
+    lost = []
+    for name in ("dygert", "vanderpoel", "ganna"):
+        card = REPO / "data" / "riders" / f"{name}.yaml"
+        rider = fit_rider(REPO / "data" / "riders" / f"{name}.mmp.csv", card)
+        model = RaceModel(course, segs, rider, ph.ModelParams(), read_card(card))
+        even_s = pr.even_pacing(model)[1]
+        rule_s = pr.gradient_rule(model)[1]
+        levels = power_levels(model.cp_w)
+        lost.append(refine(model, dynamic_programming(model, levels)).finish_time_s - even_s)
+        plan = optimise(model)
+        assert plan.finish_time_s <= min(even_s, rule_s) + 1e-9  # the bisection's own rounding
+    assert max(lost) > 0  # the case is one where refinement alone lost

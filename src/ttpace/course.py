@@ -293,6 +293,34 @@ STILL_WARNING_M = 10.0
 SEGMENT_BREAK_WARNING_M = 50.0
 
 
+#: Steeper than this over 50 m is steeper than any street [grade]: the steepest, by Guinness
+#: World Records, are Ffordd Pen Llech, Harlech (37.45 %, 2019) and Baldwin Street, Dunedin
+#: (34.8 %). A rider climbs it in the model (the only limit there is the stall speed, and the
+#: default fatigue model lets an exhausted rider hold P0 for ever, more than a crawl needs),
+#: though on a real one traction and the front wheel give out: so it is said.
+STEEPEST_ROAD_GRADE = 0.40
+STEEP_WINDOW_M = 50.0
+
+
+def _steeper_than_any_road(track: RawTrack) -> list[str]:
+    """Warnings where the course climbs or falls more steeply than any road, over 50 m."""
+    d, z = track.distance_m, track.elevation_m
+    if d[-1] <= STEEP_WINDOW_M:
+        return []
+    x = np.arange(0.0, d[-1] - STEEP_WINDOW_M + 1e-9, 10.0)
+    grade = (np.interp(x + STEEP_WINDOW_M, d, z) - np.interp(x, d, z)) / STEEP_WINDOW_M
+    steep = np.abs(grade) > STEEPEST_ROAD_GRADE
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], steep.astype(int), [0]])))
+    messages = []
+    for a, b in list(zip(edges[::2], edges[1::2] - 1))[:MAX_WARNINGS_OF_A_KIND]:
+        worst = grade[a + int(np.argmax(np.abs(grade[a:b + 1])))]
+        messages.append(f"{track.path}: km {x[a] / 1000:.2f}-{(x[b] + STEEP_WINDOW_M) / 1000:.2f} "
+                        f"{'climbs' if worst > 0 else 'falls'} at up to {abs(worst) * 100:.0f} % over "
+                        f"{STEEP_WINDOW_M:g} m, steeper than any street (the steepest are about 35-37 %): "
+                        "check the elevation; the model rides it, a rider may not")
+    return messages + _more(track, edges[::2], "stretches steeper than any street")
+
+
 def _standing_still(track: RawTrack) -> list[str]:
     """Warnings where a recorded ride stood still (a start, a traffic light), its GPS scatter
     then read as road: a head unit's 10 Hz record of a standing start made 3,000 m of road
@@ -358,6 +386,7 @@ def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]
                         f"over {step[i]:.1f} m, likely a spike")
     messages += _more(track, spikes, "elevation jumps")
     messages += _standing_still(track)
+    messages += _steeper_than_any_road(track)
     if track.kind == "gpx" and np.ptp(track.elevation_m) == 0.0:
         # A route planner's export without heights writes <ele>0</ele> at every point.
         messages.append(f"{track.path}: every point is at {track.elevation_m[0]:g} m: the file likely has no "

@@ -279,8 +279,29 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
 
 
 def best_plan(model: RaceModel, levels, **dp_kwargs) -> Plan:
-    """The better optimiser: DP over the levels, then continuous refinement."""
+    """The better optimiser: DP over the levels, then continuous refinement; then the same
+    refinement from even pacing and from the gradient rule wherever one of them is faster.
+
+    Refinement finds a local optimum, and a rule a plan must beat can lie in another basin:
+    on a 3 km hill climb at 10 % ending at 25 % (a helper's coach run) the DP's plan refined
+    lost 0.1-0.4 s to even pacing for all three shipped riders (issue 12: it must not).
+    Costs the two rules' bisections (a few hundred races) and, where a rule wins, one more
+    refinement."""
+    from . import pacing_rules
+
     plan = refine(model, dynamic_programming(model, levels, **dp_kwargs))
+    starts = [("even pacing", lambda: pacing_rules.even_pacing(model))]
+    if "mean_grade" in model.segments.columns:  # the gradient rule needs the segments' grades
+        starts.append(("the gradient rule", lambda: pacing_rules.gradient_rule(model)[:2]))
+    for name, rule in starts:
+        powers, rule_s = rule()
+        if rule_s < plan.finish_time_s:
+            start = Plan(np.broadcast_to(powers, (model.n_segments,)).astype(float), float(rule_s), "best",
+                         plan.wall_time_s, plan.settings, plan.history)
+            other = refine(model, start)
+            if other.finish_time_s < plan.finish_time_s:
+                plan = other
+                plan.settings = {**plan.settings, "refined_from": name}
     plan.method = "best (dp+refine)"
     return plan
 

@@ -90,12 +90,18 @@ def check_reachable(model, levels, where="--levels"):
     for s in range(model.n_segments):
         model.advance(state, levels[:, None], first_segment=s, last_segment=s + 1)
         stalled_in[(stalled_in < 0) & state.stalled] = s
-    seg = model.segments.iloc[int(stalled_in.max())]
+    furthest = int(np.argmax(stalled_in))
+    seg = model.segments.iloc[int(stalled_in[furthest])]
+    # Where in the segment: a stalled rider's trace holds the stall speed from there on.
+    trace = model.trace(np.full(model.n_segments, levels[furthest]))
+    crawl = trace["distance_m"][trace["speed_mps"] <= model.params.stall_speed_mps * (1 + 1e-9)]
+    at = f", at km {crawl.iloc[0] / 1000:.2f}" if crawl.size else ""
+    hint = "give higher --levels" if where == "--levels" else "raise --high-cp-fraction or give --levels"
     raise InputError(where, f"{levels.min():.0f}-{levels.max():.0f} W",
                      "at every power level the rider stalls before the line (too steep a climb, too strong "
-                     f"a headwind, or too weak a rider for this course); the furthest any level gets is segment "
-                     f"{int(seg['segment_id'])} of {model.course_path} (km {seg['start_m'] / 1000:.2f}-"
-                     f"{seg['end_m'] / 1000:.2f}), where it stalls")
+                     f"a headwind, or too weak a rider for this course; {hint} if the rider can); the furthest "
+                     f"any level gets is segment {int(seg['segment_id'])} of {model.course_path} (km "
+                     f"{seg['start_m'] / 1000:.2f}-{seg['end_m'] / 1000:.2f}), where it stalls{at}")
 
 
 def physics_used(model) -> dict:
