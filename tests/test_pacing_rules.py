@@ -3,8 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.optimize import brentq
 from conftest import REPO
+from scipy.optimize import brentq
 from test_simulate import make_course
 
 from ttpace import feasibility as fz
