@@ -302,8 +302,9 @@ STEEPEST_ROAD_GRADE = 0.40
 STEEP_WINDOW_M = 50.0
 
 
-def _steeper_than_any_road(track: RawTrack) -> list[str]:
-    """Warnings where the course climbs or falls more steeply than any road, over 50 m."""
+def _steeper_than_any_road(track: RawTrack, spikes_at_m=()) -> list[str]:
+    """Warnings where the course climbs or falls more steeply than any road, over 50 m,
+    except where a spike already said (at ``spikes_at_m``) makes it so."""
     d, z = track.distance_m, track.elevation_m
     if d[-1] <= STEEP_WINDOW_M:
         return []
@@ -312,13 +313,16 @@ def _steeper_than_any_road(track: RawTrack) -> list[str]:
     steep = np.abs(grade) > STEEPEST_ROAD_GRADE
     edges = np.flatnonzero(np.diff(np.concatenate([[0], steep.astype(int), [0]])))
     messages = []
-    for a, b in list(zip(edges[::2], edges[1::2] - 1))[:MAX_WARNINGS_OF_A_KIND]:
+    spikes_at_m = np.asarray(spikes_at_m, float)
+    runs = [(a, b) for a, b in zip(edges[::2], edges[1::2] - 1)
+            if not ((spikes_at_m >= x[a]) & (spikes_at_m <= x[b] + STEEP_WINDOW_M)).any()]
+    for a, b in runs[:MAX_WARNINGS_OF_A_KIND]:
         worst = grade[a + int(np.argmax(np.abs(grade[a:b + 1])))]
         messages.append(f"{track.path}: km {x[a] / 1000:.2f}-{(x[b] + STEEP_WINDOW_M) / 1000:.2f} "
                         f"{'climbs' if worst > 0 else 'falls'} at up to {abs(worst) * 100:.0f} % over "
                         f"{STEEP_WINDOW_M:g} m, steeper than any street (the steepest are about 35-37 %): "
                         "check the elevation; the model rides it, a rider may not")
-    return messages + _more(track, edges[::2], "stretches steeper than any street")
+    return messages + _more(track, runs, "stretches steeper than any street")
 
 
 def _standing_still(track: RawTrack) -> list[str]:
@@ -386,7 +390,7 @@ def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]
                         f"over {step[i]:.1f} m, likely a spike")
     messages += _more(track, spikes, "elevation jumps")
     messages += _standing_still(track)
-    messages += _steeper_than_any_road(track)
+    messages += _steeper_than_any_road(track, track.distance_m[np.concatenate([spikes, spikes + 1])])
     if track.kind == "gpx" and np.ptp(track.elevation_m) == 0.0:
         # A route planner's export without heights writes <ele>0</ele> at every point.
         messages.append(f"{track.path}: every point is at {track.elevation_m[0]:g} m: the file likely has no "
