@@ -51,11 +51,11 @@ kept in [0, 1].
     A consequence for pacing: recovery in Skiba's form is fastest when the tank is
     emptiest (the ``(1 − E)`` factor), so the optimum spends early and recovers more on
     every later descent. On Tokyo (Ganna, calm) the optimised plan's second lap is
-    2.9 % lower in mean power than its first (+0.75 % in time; the last full pipeline
+    2.7 % lower in mean power than its first (+0.70 % in time; the last full pipeline
     run's laps table, measured with :func:`ttpace.plans.lap_table`). Re-optimised with no
     recovery below P0 the laps differ by 0.4 % in power; with recovery ``s (P0 − P)`` or
     half that at every E (no faster when emptier, unlike the published kinetics: Ferguson
-    et al. 2010 saw W' refill quickly at first, then slower) by 1.05 % and 1.1 %
+    et al. 2010 saw W' refill quickly at first, then slower) by 1.1 % and 1.1 %
     (``benchmarks/lap_balance.py``, README "Laps").
 
 ``paper`` (the MCM paper, DESIGN.md): ``r_const = −1/f⁻¹(P)`` above CP, with f⁻¹

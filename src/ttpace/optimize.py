@@ -86,10 +86,10 @@ def tree_search(model: RaceModel, levels, n=1000, k=10, rng=None) -> Plan:
     all 1,000 random plans exhaust him, from the line or after the tree's own first 4
     or 16 segments), so the score sees the speed a higher level buys and not the energy
     it costs. The plan then spends everything on the first climbs (empty at km 10.2)
-    and rides the exhausted power (422 W) for much of the rest: 3,420.6 s (n = 1000),
-    slower than even pacing (3,407.5 s at 475.6 W, ``pacing_rules.even_pacing``), 23 s
-    slower than the gradient rule (3,397.5 s) and 29 s slower than the DP with refinement
-    (3,391.8 s).
+    and rides the exhausted power (422 W) for much of the rest: 3,420.2 s (n = 1000),
+    slower than even pacing (3,407.4 s at 475.5 W, ``pacing_rules.even_pacing``), 23 s
+    slower than the gradient rule (3,397.3 s) and 29 s slower than the DP with refinement
+    (3,391.7 s).
     It stays as the paper's method; ``best`` is the default.
     """
     t0 = time.perf_counter()

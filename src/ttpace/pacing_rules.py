@@ -7,7 +7,7 @@ coasts this is the curve's limit, the fixed point ``finish_time(P) = T(P)`` with
 Omni-PD time to exhaustion. Where the rider coasts (0 W above the top pedalling speed)
 the tank refills (every model recovers at 0 W), and the fixed point leaves energy
 unspent: Ganna on Tokyo, curve model, finishes with 36 % of it at the fixed point's
-457.9 W (3,468.0 s), where 475.6 W lasts (255 s coasted, 3,407.5 s); a plan measured
+457.9 W (3,467.8 s), where 475.5 W lasts (255 s coasted, 3,407.4 s); a plan measured
 against the fixed point would claim those 60 s for the optimiser.
 
 ``gradient``: one flat power, raised by a fixed fraction on climbs and eased by a
