@@ -116,7 +116,7 @@ def _interrupts_held():
         yield held
     finally:
         for s, handler in before.items():
-            signal.signal(s, handler)
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)  # None: set outside Python
         if came:
             handler = before[came[0]]
             try:
