@@ -176,6 +176,12 @@ def test_simulate_json_of_a_stalled_race_is_strict_json(good, tmp_path, capsys):
     # 20 W up 45 %: about 0.05 m/s, below the stall speed; no time exists, and the flags say why.
     assert out["stalled"] is True and out["finished"] is False and out["finish_time_s"] is None
     assert any(t is None for t in out["split_times_s"])
+    # Where: the wall starts at km 1.0 (graded to 10 m, so the slope comes in over the cells
+    # around it) and the rider at 20 W cannot hold 0.5 m/s within a few cells of it.
+    assert 950.0 < out["stalled_at_m"] < 1100.0
+    assert run(["simulate", "--course", str(course), "--rider", str(good.rider), "--rider-card", str(good.card),
+                "--power", "20"]) == 0
+    assert capsys.readouterr().out.startswith(f"did not finish (stalled at km {out['stalled_at_m'] / 1000:.2f}")
 
 
 # ------------------------------------------------------------ plans by distance

@@ -218,7 +218,8 @@ def _simulate(args):
                  "the power asked)") if out["exhausted"] else ""
         print(f"finish {t:.1f} s ({t / 60:.2f} min), {out['average_speed_mps'] * 3.6:.2f} km/h, "
               f"lowest energy {out['min_energy']:.3f}{empty}, {out['time_lost_in_corners_s']:.1f} s lost in corners"
-              if t else "did not finish (stalled)")
+              if t else f"did not finish (stalled at km {out['stalled_at_m'] / 1000:.2f}: the power cannot hold "
+              "the stall speed there)")
 
 
 def _optimize(args):

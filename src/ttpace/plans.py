@@ -71,6 +71,14 @@ def levels_w(opt: OptimizerConfig, cp_w: float) -> np.ndarray:
     return np.linspace(lv.low_cp_fraction * cp_w, lv.high_cp_fraction * cp_w, lv.count)
 
 
+def stalled_at_m(model, powers, trace=None) -> float | None:
+    """Where a plan's rider stalls [m]: the end of the first cell of its trace at the stall
+    speed (a stalled rider's trace holds it from there on); None where the rider never does."""
+    trace = model.trace(np.asarray(powers, float)) if trace is None else trace
+    crawl = trace["distance_m"][trace["speed_mps"] <= model.params.stall_speed_mps * (1 + 1e-9)]
+    return float(crawl.iloc[0]) if crawl.size else None
+
+
 def check_reachable(model, levels, where="--levels"):
     """Refuse a race no power level can finish (the rider stalls however the levels are spent).
 
@@ -92,10 +100,8 @@ def check_reachable(model, levels, where="--levels"):
         stalled_in[(stalled_in < 0) & state.stalled] = s
     furthest = int(np.argmax(stalled_in))
     seg = model.segments.iloc[int(stalled_in[furthest])]
-    # Where in the segment: a stalled rider's trace holds the stall speed from there on.
-    trace = model.trace(np.full(model.n_segments, levels[furthest]))
-    crawl = trace["distance_m"][trace["speed_mps"] <= model.params.stall_speed_mps * (1 + 1e-9)]
-    at = f", at km {crawl.iloc[0] / 1000:.2f}" if crawl.size else ""
+    where_m = stalled_at_m(model, np.full(model.n_segments, levels[furthest]))
+    at = f", at km {where_m / 1000:.2f}" if where_m is not None else ""
     hint = "give higher --levels" if where == "--levels" else "raise --high-cp-fraction or give --levels"
     raise InputError(where, f"{levels.min():.0f}-{levels.max():.0f} W",
                      "at every power level the rider stalls before the line (too steep a climb, too strong "
@@ -395,9 +401,12 @@ def simulate_plan(course_path, rider_path, card_path, segments_path, params, pla
 
     model, powers = simulation_inputs(course_path, rider_path, card_path, segments_path, params, plan_path, power_w)
     out = summary(model, powers, model.simulate(powers, splits=True))
+    traced = model.trace(powers[0]) if trace or out["stalled"] else None
+    # Where a race ends short: "did not finish" said nowhere where (a coach's run up a wall).
+    out["stalled_at_m"] = stalled_at_m(model, powers[0], traced) if out["stalled"] else None
     out["params"] = asdict(model.params)
     out["physics_used"] = physics_used(model)
-    return out, (model.trace(powers[0]) if trace else None)
+    return out, (traced if trace else None)
 
 
 def read_plan_trace(path) -> pd.DataFrame:
