@@ -73,6 +73,9 @@ class RawTrack:
     def where(self, i: int) -> str:
         return f"{self.point_kind} {self.number(i)}"
 
+    def between(self, i: int, j: int) -> str:
+        return f"{self.point_kind}s {self.number(i)} to {self.number(j)}"
+
 
 # --------------------------------------------------------------------- reading
 
@@ -277,6 +280,12 @@ def read_track(path) -> RawTrack:
 MAX_WARNINGS_OF_A_KIND = 10
 
 
+def _runs(mask) -> list[tuple[int, int]]:
+    """(first, last) index of every run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(mask, int), [0]])))
+    return list(zip(edges[::2], edges[1::2] - 1))
+
+
 def _more(track, found, kind):
     rest = len(found) - MAX_WARNINGS_OF_A_KIND
     return [f"{track.path}: and {rest} more {kind} like these"] if rest > 0 else []
@@ -310,12 +319,10 @@ def _steeper_than_any_road(track: RawTrack, spikes_at_m=()) -> list[str]:
         return []
     x = np.arange(0.0, d[-1] - STEEP_WINDOW_M + 1e-9, 10.0)
     grade = (np.interp(x + STEEP_WINDOW_M, d, z) - np.interp(x, d, z)) / STEEP_WINDOW_M
-    steep = np.abs(grade) > STEEPEST_ROAD_GRADE
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], steep.astype(int), [0]])))
-    messages = []
     spikes_at_m = np.asarray(spikes_at_m, float)
-    runs = [(a, b) for a, b in zip(edges[::2], edges[1::2] - 1)
+    runs = [(a, b) for a, b in _runs(np.abs(grade) > STEEPEST_ROAD_GRADE)
             if not ((spikes_at_m >= x[a]) & (spikes_at_m <= x[b] + STEEP_WINDOW_M)).any()]
+    messages = []
     for a, b in runs[:MAX_WARNINGS_OF_A_KIND]:
         worst = grade[a + int(np.argmax(np.abs(grade[a:b + 1])))]
         messages.append(f"{track.path}: km {x[a] / 1000:.2f}-{(x[b] + STEEP_WINDOW_M) / 1000:.2f} "
@@ -354,11 +361,10 @@ def _standing_still(track: RawTrack) -> list[str]:
     still_clock = maximum_filter1d(centre.astype(np.uint8), width) > 0
     still = still_clock[np.clip(np.round(t - t[0]).astype(int), 0, clock.size - 1)]
     messages = []
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(int), [0]])))
-    for a, b in zip(edges[::2], edges[1::2] - 1):
+    for a, b in _runs(still):
         road = track.distance_m[b] - track.distance_m[a]
         if road >= STILL_WARNING_M:
-            messages.append(f"{track.path}: {track.point_kind}s {track.number(a)} to {track.number(b)} "
+            messages.append(f"{track.path}: {track.between(a, b)} "
                             f"(km {track.distance_m[a] / 1000:.2f}): the ride stands still for {t[b] - t[a]:.0f} s "
                             f"(its fixes within {STILL_BOX_M:g} m), and the GPS scatter there makes about "
                             f"{road:.0f} m of road, with corners; trim the file where the rider stood")
@@ -373,7 +379,7 @@ def warn_gaps_and_spikes(track: RawTrack, settings: CourseSettings) -> list[str]
     jumps = [b - 1 for b in breaks if step[b - 1] > SEGMENT_BREAK_WARNING_M]
     gaps = np.union1d(np.flatnonzero(step > settings.gap_warning_m), np.array(jumps, int))
     for i in gaps[:MAX_WARNINGS_OF_A_KIND]:
-        where = f"{track.point_kind}s {track.number(i)} to {track.number(i + 1)} (km {track.distance_m[i] / 1000:.2f})"
+        where = f"{track.between(i, i + 1)} (km {track.distance_m[i] / 1000:.2f})"
         if track.lat_deg is not None:
             where += f" near lat {track.lat_deg[i]:.5f}, lon {track.lon_deg[i]:.5f}"
         what = f"gap of {step[i]:.0f} m between points"

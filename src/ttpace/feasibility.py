@@ -67,12 +67,10 @@ def hardest_effort(time_s, power_w, rider: dict) -> dict:
     """
     # A race shorter than MIN_DURATION_S (a course of 21 m, 4.6 s) has no 5-s effort: its
     # hardest is among its whole seconds, or the race itself if it lasts under one.
-    seconds = int(np.floor(float(np.asarray(time_s, float)[-1]) + 1e-9))
-    d, mmp = maximal_mean_power(time_s, power_w, MIN_DURATION_S if seconds >= MIN_DURATION_S else 1)
+    t, p = np.asarray(time_s, float), np.asarray(power_w, float)
+    d, mmp = maximal_mean_power(t, p, MIN_DURATION_S if t[-1] >= MIN_DURATION_S - 1e-9 else 1)
     if d.size == 0:
-        whole = float(np.asarray(time_s, float)[-1])
-        d = np.array([whole])
-        mmp = np.array([float(np.sum(np.asarray(power_w, float) * np.diff(time_s, prepend=0.0))) / whole])
+        d, mmp = t[-1:], np.array([np.sum(p * np.diff(t, prepend=0.0)) / t[-1]])
     curve = omni_pd_power(d, float(rider["cp_w"]), float(rider["w_prime_j"]), float(rider["pmax_w"]),
                           float(rider["a_w"]))
     i = int(np.argmax(mmp / curve))
