@@ -120,6 +120,90 @@ def test_no_step_shorter_than_a_head_unit_can_follow():
         [3, 3000.0 - MIN_STEP_M, 3000.0, 420.0]]
 
 
+def coasting_trace(coasted_m, end_m, cell_m=10.0):
+    """A trace of cells of cell_m from 0 to end_m whose coasting_m is given by coasted_m(cell
+    start, cell end) [m], times at 12 m/s."""
+    end = np.arange(cell_m, end_m + 1e-9, cell_m)
+    start = end - cell_m
+    return pd.DataFrame({"distance_m": end, "time_s": end / 12.0,
+                         "coasting_m": [coasted_m(a, b) for a, b in zip(start, end)]})
+
+
+def test_steps_leave_the_power_where_the_plan_coasts():
+    """A target where the plan coasts sounds the head unit's alarm for the whole descent (Tokyo:
+    874 m of a 1,820 m segment at 422 W are ridden at 0 W). Worked by hand on 10 m cells:
+    segment 1 coasts 300-600 m, holds the top speed over 600-700 m coasting 20 % of each cell
+    (the power reads 20 % low, past the ±3 % range), coasts 710-800 m (a pedalled 10 m between
+    is no step), coasts 2 % of each cell of 850-900 m (within the range: pedalled) and 20 m at
+    900-920 m (shorter than a step: pedalled); segments 2 and 3 share a tuck from 1,800 to
+    2,100 m (one step); segment 4 empties at 3,200 m and coasts 3,500-3,700 m, where an empty
+    rider is to hold the exhausted power below the top speed."""
+    def coasted(a, b):
+        if 600 <= a < 700 or 850 <= a < 900:
+            return (0.2 if a < 700 else 0.02) * (b - a)
+        full = (300 <= a < 600) or (710 <= a < 800) or (900 <= a < 920) or (1800 <= a < 2100) or (3500 <= a < 3700)
+        return (b - a) if full else 0.0
+
+    plan = pd.DataFrame({"segment_id": [1, 2, 3, 4], "start_m": [0.0, 1000.0, 2000.0, 3000.0],
+                         "end_m": [1000.0, 2000.0, 3000.0, 4000.0], "power_w": [400.0, 380.0, 360.0, 450.0],
+                         "empty_at_m": [np.nan, np.nan, 2600.0, 3200.0]})
+    steps = plan_steps(plan, 330.0, coasting_trace(coasted, 4000.0))
+    assert steps[["segment_id", "start_m", "end_m", "power_w", "coast", "pedalling_w"]].values.tolist() == [
+        [1, 0.0, 300.0, 400.0, False, 400.0], [1, 300.0, 800.0, 0.0, True, 400.0],
+        [1, 800.0, 1000.0, 400.0, False, 400.0],
+        [2, 1000.0, 1800.0, 380.0, False, 380.0], [2, 1800.0, 2100.0, 0.0, True, 380.0],
+        [3, 2100.0, 2600.0, 360.0, False, 360.0], [3, 2600.0, 3000.0, 330.0, False, 330.0],
+        [4, 3000.0, 3200.0, 450.0, False, 450.0], [4, 3200.0, 3500.0, 330.0, False, 330.0],
+        [4, 3500.0, 3700.0, 0.0, True, 330.0], [4, 3700.0, 4000.0, 330.0, False, 330.0]]
+    assert steps["name"].tolist()[:3] == ["S1 400 W", "S1 tuck", "S1 400 W"]
+    # Without the trace (or a trace without coasting_m) the steps are as before: one a segment,
+    # split where the energy runs out.
+    no_coasting = plan_steps(plan, 330.0, coasting_trace(coasted, 4000.0).drop(columns="coasting_m"))
+    assert no_coasting.drop(columns="name").equals(plan_steps(plan, 330.0).drop(columns="name"))
+    assert len(no_coasting) == 6 and not no_coasting["coast"].any()
+
+
+def test_workout_has_no_target_where_the_plan_coasts(plan_files, tmp_path):
+    """The FIT workout of a plan whose trace coasts 400 m of segment 2: that step is "open" (no
+    target, read back by fitdecode), named "S2 tuck", its notes saying what to ride; the
+    course's point there says so too; the steps still add up to the course."""
+    import shutil
+
+    folder = tmp_path / "plans" / "me" / "demo-park-loop"
+    shutil.copytree(plan_files["plan"].parent, folder)
+    plan_path = folder / plan_files["plan"].name
+    table = plan_files["table"]
+    seg2 = table.iloc[1]
+    trace = pd.read_parquet(plan_path.with_suffix(".trace.parquet"))
+    start = np.r_[0.0, trace["distance_m"].to_numpy()[:-1]]
+    a, b = seg2.start_m + 100.0, seg2.start_m + 500.0
+    trace["coasting_m"] = np.where((start >= a) & (start < b), trace["distance_m"] - start, 0.0)
+    trace.to_parquet(plan_path.with_suffix(".trace.parquet"))
+    summary = json.loads(plan_path.with_suffix(".json").read_text())
+    summary["physics_used"] = {"max_pedalling_speed_mps": 20.0}
+    plan_path.with_suffix(".json").write_text(json.dumps(summary))
+    out = tmp_path / "w.fit"
+    assert cli(["export", str(plan_path), "--course", str(plan_files["course"]), "--format", "fit-workout",
+                "-o", str(out)]) == 0
+    steps = decode(out)["workout_step"]
+    coasts = [s for s in steps if s["wkt_step_name"].endswith("tuck")]
+    assert len(steps) == len(table) + 1 + 2 and len(coasts) == 1
+    (coast,) = coasts
+    assert coast["wkt_step_name"] == f"S{int(seg2.segment_id)} tuck" and coast["target_type"] == "open"
+    assert coast["duration_distance"] == pytest.approx(b - a, abs=0.005)
+    assert coast.get("custom_target_power_low") is None
+    assert "no pedalling above 72 km/h" in coast["notes"] and f"hold {seg2.power_w:.0f} W" in coast["notes"]
+    assert all(s["target_type"] == "power" for s in steps if s is not coast)
+    total = sum(s["duration_distance"] for s in steps)
+    assert total == pytest.approx(pd.read_parquet(plan_files["course"])["distance_m"].iloc[-1], abs=0.05)
+    out = tmp_path / "c.fit"
+    assert cli(["export", str(plan_path), "--course", str(plan_files["course"]), "--format", "fit-course",
+                "-o", str(out)]) == 0
+    points = decode(out)["course_point"]
+    (point,) = [p for p in points if p["name"].endswith("tuck")]
+    assert point["distance"] == pytest.approx(a, abs=0.005)
+
+
 def test_course_route_and_points(plan_files):
     out = plan_files["dir"] / "me.course.fit"
     assert cli(["export", str(plan_files["plan"]), "--course", str(plan_files["course"]),

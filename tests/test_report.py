@@ -231,6 +231,36 @@ def test_race_plan_says_where_the_energy_runs_out_near_a_segments_end(tmp_path):
         plt.close(fig)
 
 
+def test_race_plan_says_where_the_rider_tucks():
+    """A segment at 400 W of which the trace coasts 500 m (a descent above the top pedalling
+    speed) read "400" only, and the whole plan "no pedalling (tuck) for 0.5 km" with no word of
+    when: its row says "400, tuck 500 m", a segment that empties and tucks says both, and the
+    line gives the speed (20 m/s: 72 km/h)."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    from test_simulate import make_course
+
+    from ttpace.report import race_plan_page
+
+    plan = pd.DataFrame({"segment_id": [1, 2, 3], "start_m": [0.0, 1000.0, 2000.0], "end_m": [1000.0, 2000.0, 3000.0],
+                         "power_w": [400.0, 350.0, 300.0], "split_time_s": [70.0, 150.0, 200.0],
+                         "energy_end": [0.5, 0.3, 0.0], "empty_at_m": [np.nan, np.nan, 2400.0]})
+    end = np.arange(10.0, 3000.0 + 1e-9, 10.0)
+    tucked = ((end > 1200) & (end <= 1700)) | ((end > 2600) & (end <= 2800))
+    trace = pd.DataFrame({"distance_m": end, "time_s": end / 15.0, "power_w": np.where(tucked, 0.0, 350.0),
+                          "coasting_m": np.where(tucked, 10.0, 0.0)})
+    summary = {"finish_time_s": 200.0, "exhausted_power_w": 280.0, "coasting_m": 700.0,
+               "physics_used": {"max_pedalling_speed_mps": 20.0}}
+    fig = race_plan_page(make_course(3000.0, lambda d: 100 - d / 100), plan, summary, None, "A", "c", "calm", {},
+                         trace=trace)
+    (table,) = [t for ax in fig.axes for t in ax.tables]
+    power_column = [table[r, 2].get_text().get_text() for r in (1, 2, 3)]
+    assert power_column == ["400", "350, tuck 500 m", "300, 280 for the last 600 m, tuck 200 m"]
+    said = "\n".join(t.get_text() for t in fig.findobj(plt.Text))
+    assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
+    plt.close(fig)
+
+
 @pytest.mark.parametrize("segments", [17, 30])
 def test_race_plan_table_text_fits_its_cells(segments):
     """The longest texts a row holds ("647, 422 for the last 430 m" overflowed its column on the

@@ -280,7 +280,7 @@ def read_track(path) -> RawTrack:
 MAX_WARNINGS_OF_A_KIND = 10
 
 
-def _runs(mask) -> list[tuple[int, int]]:
+def true_runs(mask) -> list[tuple[int, int]]:
     """(first, last) index of every run of True in ``mask``."""
     edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(mask, int), [0]])))
     return list(zip(edges[::2], edges[1::2] - 1))
@@ -320,7 +320,7 @@ def _steeper_than_any_road(track: RawTrack, spikes_at_m=()) -> list[str]:
     x = np.arange(0.0, d[-1] - STEEP_WINDOW_M + 1e-9, 10.0)
     grade = (np.interp(x + STEEP_WINDOW_M, d, z) - np.interp(x, d, z)) / STEEP_WINDOW_M
     spikes_at_m = np.asarray(spikes_at_m, float)
-    runs = [(a, b) for a, b in _runs(np.abs(grade) > STEEPEST_ROAD_GRADE)
+    runs = [(a, b) for a, b in true_runs(np.abs(grade) > STEEPEST_ROAD_GRADE)
             if not ((spikes_at_m >= x[a]) & (spikes_at_m <= x[b] + STEEP_WINDOW_M)).any()]
     messages = []
     for a, b in runs[:MAX_WARNINGS_OF_A_KIND]:
@@ -361,7 +361,7 @@ def _standing_still(track: RawTrack) -> list[str]:
     still_clock = maximum_filter1d(centre.astype(np.uint8), width) > 0
     still = still_clock[np.clip(np.round(t - t[0]).astype(int), 0, clock.size - 1)]
     messages = []
-    for a, b in _runs(still):
+    for a, b in true_runs(still):
         road = track.distance_m[b] - track.distance_m[a]
         if road >= STILL_WARNING_M:
             messages.append(f"{track.path}: {track.between(a, b)} "

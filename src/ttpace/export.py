@@ -5,16 +5,18 @@ Python SDK since 21.x; already the package's FIT reader), following the FIT
 profile (Garmin, "FIT SDK: Workout file type" and "Course file type"):
 
 - **workout**: ``file_id`` (type workout), one ``workout`` (sport cycling, named after
-  rider and course) and one ``workout_step`` per plan segment (two where the plan
-  says the energy runs out inside it: the fatigue model's ``exhausted_power_w`` from
-  there, P0 in the default ``curve`` model, see :func:`plan_steps`): its duration is a
-  distance (the segment's length) and its target a custom power range around the
-  plan, ±:data:`POWER_RANGE_FRACTION` of it. The head unit beeps at each change and
-  when the power leaves the range.
+  rider and course) and one ``workout_step`` per plan segment, split where the plan
+  says the energy runs out inside it (the fatigue model's ``exhausted_power_w`` from
+  there, P0 in the default ``curve`` model) and where its trace coasts (see
+  :func:`plan_steps`): its duration is a distance (the step's length) and its target a
+  custom power range around the plan, ±:data:`POWER_RANGE_FRACTION` of it, or none
+  ("open") where the rider coasts. The head unit beeps at each change and when the
+  power leaves the range.
 - **course**: ``file_id`` (type course), ``course``, a ``lap`` over the whole route,
   timer start and stop events, one ``record`` per course grid point (position,
   distance, elevation, and the time the plan reaches it, for the virtual partner)
-  and one ``course_point`` at each step start named with its power ("S3 533 W").
+  and one ``course_point`` at each step start named with its power ("S3 533 W", or
+  "S3 tuck" where the rider coasts).
 
 The encoder writes a message's main fields only, so two FIT conventions are applied
 here: a workout step's ``duration_value`` for a distance is in centimetres, and a
@@ -48,6 +50,11 @@ FIT_POWER_OFFSET_W = 1000
 #: Shortest step a workout splits off [m]: some 4 s at race speed, about the 3 s average a
 #: head unit compares with the target; a shorter one cannot be ridden to.
 MIN_STEP_M = 50.0
+#: A cell of the plan's trace is coasted where the rider coasts over more than this fraction
+#: of it: the head unit's alarm sounds when the power falls below the target's low end, so a
+#: cell coasted over a fraction f of it reads (1 - f) of the target, beyond the ±3 % range
+#: (:data:`POWER_RANGE_FRACTION`) from f = 0.03 on.
+COASTED_CELL_FRACTION = POWER_RANGE_FRACTION
 #: Course timestamps start here: only their differences (the plan's times) mean anything.
 COURSE_START = datetime(2020, 1, 1, tzinfo=timezone.utc)
 FORMATS = ("fit-workout", "fit-course")
@@ -83,34 +90,112 @@ def power_range_w(power_w, fraction=POWER_RANGE_FRACTION):
     return np.round(p * (1 - fraction)).astype(int), np.round(p * (1 + fraction)).astype(int)
 
 
-def step_name(segment_id, power_w) -> str:
-    return f"S{int(segment_id)} {power_w:.0f} W"
+def step_name(segment_id, power_w, coast=False) -> str:
+    return f"S{int(segment_id)} tuck" if coast else f"S{int(segment_id)} {power_w:.0f} W"
 
 
-def plan_steps(plan: pd.DataFrame, exhausted_power_w=None) -> pd.DataFrame:
-    """What the rider is to hold, stretch by stretch: ``segment_id, start_m, end_m, power_w, name``.
+def coasting_cells(trace: pd.DataFrame | None, start_m: float):
+    """(cell start, cell end, coasted) of the plan's trace [m, m, bool]; None without a trace
+    or its ``coasting_m``. A cell counts as coasted where the rider coasts over more than
+    :data:`COASTED_CELL_FRACTION` of it."""
+    if trace is None or "coasting_m" not in trace:
+        return None
+    end = trace["distance_m"].to_numpy(float)
+    start = np.concatenate([[start_m], end[:-1]])
+    length = np.maximum(end - start, 1e-12)
+    return start, end, trace["coasting_m"].to_numpy(float) > COASTED_CELL_FRACTION * length
 
-    One step per segment, except where the plan says the rider's energy runs out inside
-    a segment (``empty_at_m``): from there the rider can hold no more than the fatigue
-    model's ``exhausted_power_w`` (CP in the paper's model; as the race-plan page says),
-    so the step is split there and its second part targets that power. A part shorter
-    than :data:`MIN_STEP_M` is no step (a plan emptied 1.3 m before the line made one):
-    the segment is one step at the power of its longer part.
+
+def _segment_pieces(r, cells, empty_m):
+    """[start_m, end_m, kind] of one segment, kind "plan", "empty" or "coast", before merging."""
+    pieces = [[r.start_m, r.end_m, "plan"]]
+    if cells is not None:
+        c0, c1, coasted = cells
+        mid = 0.5 * (c0 + c1)
+        inside = (mid > r.start_m) & (mid < r.end_m)
+        if coasted[inside].any():
+            from .course import true_runs
+
+            a, b = np.clip(c0[inside], r.start_m, r.end_m), np.clip(c1[inside], r.start_m, r.end_m)
+            pieces, at = [], r.start_m
+            for i0, i1 in true_runs(coasted[inside]):
+                if a[i0] > at:
+                    pieces.append([at, a[i0], "plan"])
+                pieces.append([a[i0], b[i1], "coast"])
+                at = b[i1]
+            if at < r.end_m:
+                pieces.append([at, r.end_m, "plan"])
+            pieces[0][0], pieces[-1][1] = r.start_m, r.end_m
+    if empty_m is not None and r.start_m < empty_m < r.end_m:
+        split = []
+        for a, b, kind in pieces:
+            if kind == "coast" or b <= empty_m:
+                split.append([a, b, kind])
+            elif a >= empty_m:
+                split.append([a, b, "empty"])
+            else:
+                split += [[a, empty_m, "plan"], [empty_m, b, "empty"]]
+        pieces = split
+    return pieces
+
+
+def _merge_short(pieces):
+    """Pieces shorter than :data:`MIN_STEP_M` joined to their longer neighbour (its kind),
+    the shortest first, then neighbours of one kind joined."""
+    pieces = [list(p) for p in pieces]
+    while len(pieces) > 1:
+        lengths = [b - a for a, b, _ in pieces]
+        i = int(np.argmin(lengths))
+        if lengths[i] >= MIN_STEP_M:
+            break
+        left = lengths[i - 1] if i > 0 else -1.0
+        right = lengths[i + 1] if i + 1 < len(pieces) else -1.0
+        j = i - 1 if left >= right else i + 1
+        pieces[j] = [min(pieces[i][0], pieces[j][0]), max(pieces[i][1], pieces[j][1]), pieces[j][2]]
+        del pieces[i]
+        joined = [pieces[0]]
+        for p in pieces[1:]:
+            if p[2] == joined[-1][2]:
+                joined[-1][1] = p[1]
+            else:
+                joined.append(p)
+        pieces = joined
+    return pieces
+
+
+def plan_steps(plan: pd.DataFrame, exhausted_power_w=None, trace: pd.DataFrame | None = None) -> pd.DataFrame:
+    """What the rider is to hold, stretch by stretch: ``segment_id, start_m, end_m, power_w,
+    coast, pedalling_w, name`` (``pedalling_w``: the power of a coasted step's stretch where
+    the rider is below the top pedalling speed, the step's own power otherwise).
+
+    One step per segment, split where the plan says more than one thing inside it:
+
+    - where the energy runs out (``empty_at_m``): from there the rider can hold no more than
+      the fatigue model's ``exhausted_power_w`` (CP in the paper's model; as the race-plan
+      page says), so the second part targets that power;
+    - where the plan's ``trace`` coasts (above the top pedalling speed, in a tuck, or holding
+      it by pedalling part of the time): a step ``coast`` of no power target (``power_w``
+      0), since a target there would sound the head unit's alarm for the whole descent (on
+      Tokyo 874 m of a 1,820 m segment planned at 422 W are ridden at 0 W).
+
+    A part shorter than :data:`MIN_STEP_M` is no step (a plan emptied 1.3 m before the line
+    made one): it joins its longer neighbour in the segment, the shortest part first. A tuck
+    that goes on into the next segment stays one step (named after the first).
     """
+    cells = coasting_cells(trace, float(plan["start_m"].iloc[0])) if len(plan) else None
     rows = []
     for r in plan.itertuples():
         empty = getattr(r, "empty_at_m", np.nan)
-        if exhausted_power_w and np.isfinite(empty) and r.start_m < empty < r.end_m:
-            if empty - r.start_m < MIN_STEP_M or r.end_m - empty < MIN_STEP_M:
-                held = r.power_w if r.end_m - empty < empty - r.start_m else float(exhausted_power_w)
-                rows.append((r.segment_id, r.start_m, r.end_m, held))
-            else:
-                rows += [(r.segment_id, r.start_m, empty, r.power_w),
-                         (r.segment_id, empty, r.end_m, float(exhausted_power_w))]
-        else:
-            rows.append((r.segment_id, r.start_m, r.end_m, r.power_w))
-    steps = pd.DataFrame(rows, columns=["segment_id", "start_m", "end_m", "power_w"])
-    steps["name"] = [step_name(i, p) for i, p in zip(steps["segment_id"], steps["power_w"])]
+        empty_m = float(empty) if exhausted_power_w and np.isfinite(empty) else None
+        for a, b, kind in _merge_short(_segment_pieces(r, cells, empty_m)):
+            empty_from_here = kind == "empty" or (kind == "coast" and empty_m is not None and a >= empty_m)
+            pedalling_w = float(exhausted_power_w) if empty_from_here else r.power_w
+            if kind == "coast" and rows and rows[-1][4] and rows[-1][2] == a:
+                rows[-1] = rows[-1][:2] + (b,) + rows[-1][3:]  # a tuck on into the next segment: no new step
+                continue
+            rows.append((r.segment_id, a, b, 0.0 if kind == "coast" else pedalling_w, kind == "coast", pedalling_w))
+    steps = pd.DataFrame(rows, columns=["segment_id", "start_m", "end_m", "power_w", "coast", "pedalling_w"])
+    steps["name"] = [step_name(i, p, c) for i, p, c in zip(steps["segment_id"], steps["power_w"], steps["coast"])]
     return steps
 
 
@@ -121,8 +206,10 @@ def _file_id(kind):
             "product": 0, "serial_number": 1, "time_created": COURSE_START}
 
 
-def workout_bytes(steps: pd.DataFrame, name: str, fraction=POWER_RANGE_FRACTION) -> bytes:
-    """A FIT workout of :func:`plan_steps`: one step each, by distance, with a power range around the plan."""
+def workout_bytes(steps: pd.DataFrame, name: str, fraction=POWER_RANGE_FRACTION, top_speed_mps=None) -> bytes:
+    """A FIT workout of :func:`plan_steps`: one step each, by distance, with a power range
+    around the plan; a coasted step has no target (FIT's "open") and says in its notes what
+    to ride, with ``top_speed_mps`` (the top pedalling speed) where it is known."""
     from garmin_fit_sdk import Encoder, Profile
 
     low, high = power_range_w(steps["power_w"], fraction)
@@ -130,17 +217,23 @@ def workout_bytes(steps: pd.DataFrame, name: str, fraction=POWER_RANGE_FRACTION)
     enc.write_mesg(_file_id("workout"))
     enc.write_mesg({"mesg_num": Profile["mesg_num"]["WORKOUT"], "sport": "cycling", "wkt_name": name,
                     "num_valid_steps": len(steps)})
+    above = f" above {top_speed_mps * 3.6:.0f} km/h" if top_speed_mps else ""
     for i, row in enumerate(steps.itertuples()):
+        where = f"km {row.start_m / 1000:.2f}-{row.end_m / 1000:.2f}"
+        if row.coast:
+            target = {"target_type": "open", "notes": f"{where}: no pedalling{above}, in a tuck; "
+                                                      f"below it hold {row.pedalling_w:.0f} W"}
+        else:
+            target = {"target_type": "power", "target_value": 0,  # 0: a custom range, not a zone
+                      "custom_target_value_low": FIT_POWER_OFFSET_W + int(low[i]),
+                      "custom_target_value_high": FIT_POWER_OFFSET_W + int(high[i]),
+                      "notes": f"{where}: hold {row.power_w:.0f} W"}
         enc.write_mesg({
             "mesg_num": Profile["mesg_num"]["WORKOUT_STEP"], "message_index": i,
             "wkt_step_name": row.name,
             "duration_type": "distance",
             "duration_value": int(round((row.end_m - row.start_m) * 100)),  # [cm]
-            "target_type": "power", "target_value": 0,  # 0: a custom range, not a zone
-            "custom_target_value_low": FIT_POWER_OFFSET_W + int(low[i]),
-            "custom_target_value_high": FIT_POWER_OFFSET_W + int(high[i]),
-            "intensity": "active",
-            "notes": f"km {row.start_m / 1000:.2f}-{row.end_m / 1000:.2f}: hold {row.power_w:.0f} W",
+            "intensity": "active", **target,
         })
     return enc.close()
 
@@ -271,15 +364,18 @@ def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_nam
         if lost:
             log.warning("%s: no JSON summary beside the plan: %s", plan_path, "; ".join(lost))
     name = plan_name(plan_path, course_path, summary, rider_name, course_name)
+    trace = plan_trace_for(plan_path, plan)
+    coasts = "coasting_m" in plan and bool((pd.to_numeric(plan["coasting_m"], errors="coerce") > 0).any())
+    lost = (["the course's times are linear within each segment, not the simulated race's"] if fmt == "fit-course"
+            else []) + (["the steps are not split where the plan coasts (its coasting_m)"] if coasts else [])
+    if trace is None and lost:
+        log.warning("%s: no trace beside the plan (%s): %s", plan_path,
+                    Path(plan_path).with_suffix(".trace.parquet").name, "; ".join(lost))
     # From where the energy runs out the rider holds what an empty rider can (the race-plan page says the same).
-    steps = plan_steps(plan, summary.get("exhausted_power_w", summary.get("cp_w")))
+    steps = plan_steps(plan, summary.get("exhausted_power_w", summary.get("cp_w")), trace)
     if fmt == "fit-workout":
-        data = workout_bytes(steps, name, fraction)
+        data = workout_bytes(steps, name, fraction, (summary.get("physics_used") or {}).get("max_pedalling_speed_mps"))
     else:
-        trace = plan_trace_for(plan_path, plan)
-        if trace is None:
-            log.warning("%s: no trace beside the plan (%s): the course's times are linear within each segment, "
-                        "not the simulated race's", plan_path, Path(plan_path).with_suffix(".trace.parquet").name)
         data = course_bytes(plan, steps, course, name, course_path, trace)
     with atomic_output(output) as tmp:
         Path(tmp).write_bytes(data)

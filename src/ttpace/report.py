@@ -47,17 +47,18 @@ def _saved_s(seconds):
 
 
 def plan_check_lines(summary, has_map=True) -> list[str]:
-    """The feasibility check and the time saved against the pacing rules, in words.
+    """The feasibility check, the time saved against the pacing rules, the corners and the
+    tuck, in words.
 
     ``has_map`` False (a course given as an elevation profile): its corners are unknown, not
     free, so no line says they cost 0 s."""
     h = summary.get("hardest_effort")
-    if not h:
-        return []
-    d = _m_ss(h["duration_s"])
-    lines = [f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
-             + (f" ({h['plan_w']:.0f} W)" if h.get("plan_w") is not None else "")
-             + ("" if summary.get("within_curve", True) else " (beyond your curve!)")]
+    lines = []
+    if h:
+        d = _m_ss(h["duration_s"])
+        lines.append(f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
+                     + (f" ({h['plan_w']:.0f} W)" if h.get("plan_w") is not None else "")
+                     + ("" if summary.get("within_curve", True) else " (beyond your curve!)"))
     if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
@@ -66,7 +67,9 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
     elif summary.get("time_lost_in_corners_s") is not None:
         lines.append(f"corners cost {summary['time_lost_in_corners_s']:.0f} s (braking in and out)")
     if summary.get("coasting_m"):
-        lines.append(f"no pedalling (tuck) for {summary['coasting_m'] / 1000:.1f} km")
+        top = (summary.get("physics_used") or {}).get("max_pedalling_speed_mps")
+        lines.append(f"no pedalling (tuck) for {summary['coasting_m'] / 1000:.1f} km"
+                     + (f": above {top * 3.6:.0f} km/h" if top else ""))
     return lines
 
 
@@ -166,18 +169,24 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     tops = set(climb_tops(plan, course))
     cp = summary.get("exhausted_power_w", summary.get("cp_w"))  # what an empty rider can hold
 
-    steps_of = {sid: grp for sid, grp in plan_steps(plan, cp).groupby("segment_id")}  # as the head unit's workout
+    # As the head unit's workout: split where the energy runs out and where the rider coasts.
+    steps_of = {sid: grp for sid, grp in plan_steps(plan, cp, trace).groupby("segment_id")}
 
     def power_text(r):
         steps = steps_of[r.segment_id]
-        if len(steps) == 1:
-            return f"{steps['power_w'].iloc[0]:.0f}"
-        # The energy runs out inside the segment: the exhausted power from there. Near the
-        # segment's end a kilometre to one decimal would read as its end ("from km 10.0" of a
-        # segment ending at 10.0): the metres left say it.
-        empty, left_m = steps["start_m"].iloc[1], r.end_m - steps["start_m"].iloc[1]
-        where = f"for the last {left_m:.0f} m" if left_m < 1000 else f"from km {empty / 1000:.1f}"
-        return f"{steps['power_w'].iloc[0]:.0f}, {steps['power_w'].iloc[1]:.0f} {where}"
+        pedalling = steps.drop_duplicates("pedalling_w")  # the plan's power, then an empty rider's
+        text = f"{pedalling['pedalling_w'].iloc[0]:.0f}"
+        if len(pedalling) > 1:
+            # The energy runs out inside the segment: the exhausted power from there. Near the
+            # segment's end a kilometre to one decimal would read as its end ("from km 10.0" of a
+            # segment ending at 10.0): the metres left say it.
+            empty, left_m = pedalling["start_m"].iloc[1], r.end_m - pedalling["start_m"].iloc[1]
+            where = f"for the last {left_m:.0f} m" if left_m < 1000 else f"from km {empty / 1000:.1f}"
+            text += f", {pedalling['pedalling_w'].iloc[1]:.0f} {where}"
+        coast_m = float((steps["end_m"] - steps["start_m"])[steps["coast"]].sum())
+        if coast_m:
+            text += f", tuck {coast_m / 1000:.1f} km" if coast_m >= 1000 else f", tuck {coast_m:.0f} m"
+        return text
 
     rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", power_text(r),
              _hms(r.split_time_s) + (" ▲top" if i in tops else "")]

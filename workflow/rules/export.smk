@@ -6,6 +6,7 @@ rule export_workout:
     input:
         plan="results/plans/{rider}/{course}/{weather}.csv",
         summary="results/plans/{rider}/{course}/{weather}.json",
+        trace="results/plans/{rider}/{course}/{weather}.trace.parquet",
         course="results/courses/{course}.parquet",
     output:
         "results/plans/{rider}/{course}/{weather}.workout.fit",
