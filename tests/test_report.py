@@ -256,21 +256,25 @@ def test_race_plan_says_where_the_rider_tucks():
     (table,) = [t for ax in fig.axes for t in ax.tables]
     power_column = [table[r, 2].get_text().get_text() for r in (1, 2, 3)]
     assert power_column == ["400", "350, tuck 500 m", "300, 280 for the last 600 m, tuck 200 m"]
-    said = "\n".join(t.get_text() for t in fig.findobj(plt.Text))
+    said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
     plt.close(fig)
 
 
-@pytest.mark.parametrize("segments", [17, 30])
-def test_race_plan_table_text_fits_its_cells(segments):
+@pytest.mark.parametrize("segments", [17, 30, 60])
+def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_path):
     """The longest texts a row holds ("647, 422 for the last 430 m" overflowed its column on the
     Tokyo women's page, cut to "647, 422 for the last 430 r"): on a 150 km course of four-digit
     powers and splits over an hour, every cell's text lies within its cell, measured by the
-    renderer, at both of the table's font sizes for up to 32 rows."""
+    renderer. The page was saved to its drawn extent, and 32 rows or more ran past A4's foot
+    (Tokyo's page was 9.9 x 13.2 in): it is A4 (595 x 842 pt, the PDF's media box), everything
+    drawn lies on it, 60 rows go in two columns and no row's font is below 8 pt (a cell whose
+    text is too long for its column shrinks alone)."""
     import matplotlib.pyplot as plt
     import pandas as pd
     from test_simulate import make_course
 
+    from ttpace import plots
     from ttpace.report import race_plan_page
 
     course = make_course(150_000.0, lambda d: 100 + 50 * np.sin(d / 9000))
@@ -279,19 +283,33 @@ def test_race_plan_table_text_fits_its_cells(segments):
                          "power_w": 1234.0, "split_time_s": np.linspace(3600.0, 36000.0, segments),
                          "energy_end": 0.0, "empty_at_m": b[:-1] + 100.0})  # "1234, 1000 from km 123.4"
     plan.loc[plan.index[::2], "empty_at_m"] = b[1:][::2] - 999.0  # "1234, 1000 for the last 999 m"
-    summary = {"finish_time_s": 36000.0, "exhausted_power_w": 1000.0}
+    summary = {"finish_time_s": 36000.0, "exhausted_power_w": 1000.0,
+               "hardest_effort": {"duration_s": 35999.0, "plan_w": 1234.0, "ratio": 0.99},
+               "saved_vs_even_s": 123.4, "saved_vs_gradient_rule_s": 12.3}
     fig = race_plan_page(course, plan, summary, None, "A Rider", "a course", "calm", {})
     fig.canvas.draw()  # the cells' texts are placed when drawn
     renderer = fig.canvas.get_renderer()
-    (table,) = [t for ax in fig.axes for t in ax.tables]
-    cells = table.get_celld().values()
+    tables = [t for ax in fig.axes for t in ax.tables]
+    assert len(tables) == (1 if segments <= 32 else 2)
+    cells = [c for t in tables for c in t.get_celld().values()]
+    assert len(cells) == 4 * (segments + len(tables))
     for cell in cells:
         box, text = cell.get_window_extent(renderer), cell.get_text().get_window_extent(renderer)
         assert text.x0 >= box.x0 and text.x1 <= box.x1, (cell.get_text().get_text(), text.width, box.width)
+    assert min(t[r, 0].get_text().get_fontsize() for t in tables for r in range(1, segments // len(tables))) >= 8.0
+    page = fig.bbox
+    for artist in fig.findobj(plt.Text):
+        if artist.get_visible() and artist.get_text().strip():
+            box = artist.get_window_extent(renderer)
+            assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0 and box.y1 <= page.y1, \
+                (artist.get_text(), box, page)
     said = [c.get_text().get_text() for c in cells]
     assert sum("for the last 999 m" in t for t in said) == (segments + 1) // 2
     assert sum(re.fullmatch(r"1234, 1000 from km \d+\.\d", t) is not None for t in said) == segments // 2
-    plt.close(fig)
+    plots.save(fig, tmp_path / "page", formats=("pdf",), tight=False)
+    box = re.search(rb"/MediaBox \[ 0 0 ([\d.]+) ([\d.]+) \]", (tmp_path / "page.pdf").read_bytes())
+    # A4 is 210 x 297 mm, 595.3 x 841.9 pt; the figure is given to 0.01 in (0.7 pt).
+    assert float(box[1]) == pytest.approx(595.3, abs=0.8) and float(box[2]) == pytest.approx(841.9, abs=0.8)
 
 
 def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
@@ -316,6 +334,6 @@ def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
                                 "stretch_median_s": 83.2}}
     fig = race_plan_page(make_course(3000.0, lambda d: d / 100), plan, {"finish_time_s": 200.0}, study, "A",
                          "c", "calm", {}, trace=trace)
-    said = "\n".join(t.get_text() for t in fig.findobj(plt.Text))
+    said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "climb 1.0-2.0 km: 1:20.0 (1:23.2 missing targets)" in said and "mean power 275 W" in said
     plt.close(fig)

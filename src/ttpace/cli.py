@@ -332,7 +332,7 @@ def _race_plan(args):
                 {"-o": output_path(args.output, ".png"), "-o (pdf)": output_path(args.output, ".pdf")})
     fig = race_plan_figure(args.course, args.plan, args.segments, args.study, args.rider_card, args.rider_name,
                            args.course_name, args.weather)
-    plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan})
+    plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan}, tight=False)
 
 
 def _validate(args):

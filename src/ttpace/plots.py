@@ -14,8 +14,9 @@ import numpy as np  # noqa: E402
 from .errors import atomic_output, output_path  # noqa: E402
 
 
-def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None):
-    """Write ``stem.png`` and ``stem.svg`` (or other formats) atomically.
+def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None, tight=True):
+    """Write ``stem.png`` and ``stem.svg`` (or other formats) atomically, cut to what is
+    drawn, or with ``tight`` False the whole figure (a page that is to print as one).
 
     Every file says what made it: the ttpace version and the command line, plus
     ``metadata`` (PNG text chunks; the Description/Subject field of SVG and PDF).
@@ -37,7 +38,7 @@ def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None):
         else:
             md = None
         with atomic_output(output_path(stem, f".{fmt}")) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight", metadata=md)
+            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight" if tight else None, metadata=md)
     plt.close(fig)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import os
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -18,6 +19,18 @@ from .plots import _hms  # noqa: E402
 
 #: Half the power axis of the race-plan page at least, as a fraction of the mean power [-].
 POWER_AXIS_MIN_HALF_SPAN = 0.10
+#: The race-plan page [in]: A4 portrait, saved as it is (not cut to what is drawn), so that it
+#: prints as a page.
+A4_PORTRAIT_IN = (8.27, 11.69)
+#: Most segments the page's table lists in one column; more go in two side by side (a 150 km
+#: course of 60 segments ran 2 in past the page's foot in one).
+ONE_COLUMN_MAX_ROWS = 32
+#: Tallest row of the table [in] (a short plan's rows are not stretched to fill the page), and
+#: the font's size as a fraction of the row's height (a cell's text with its padding).
+TABLE_ROW_MAX_IN = 0.3
+TABLE_FONT_OF_ROW = 0.7
+#: Letters of a line of the page's notes beside the map before it wraps.
+INFO_LINE_LETTERS = 42
 
 
 def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0):
@@ -96,8 +109,13 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     the mean power ridden; without it the page gives the targets' mean."""
     from .export import plan_steps
 
-    fig = plt.figure(figsize=(8.27, 11.69))  # A4 portrait
-    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 1.1, 2.3], hspace=0.35, wspace=0.25)
+    fig = plt.figure(figsize=A4_PORTRAIT_IN)
+    columns = 1 if len(plan) <= ONE_COLUMN_MAX_ROWS else 2
+    rows_a_column = -(-len(plan) // columns)
+    # A long table takes room from the map and the profile rather than shrinking its font.
+    table_ratio = 2.3 if rows_a_column <= 20 else 3.4
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 1.0, table_ratio], hspace=0.3, wspace=0.25,
+                          top=0.9, bottom=0.02, left=0.09, right=0.91)
     t_finish = summary["finish_time_s"]
     miss = (study or {}).get("missed_targets", {})
     rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {_hms(miss['p5_s'])} " \
@@ -143,7 +161,10 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         planned_s = float(np.interp(b, ends, splits) - np.interp(a, ends, splits))  # the stretch ends at segment ends
         lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {_hms(planned_s)} "
                      f"({_hms(miss['stretch_median_s'])} missing targets)")
-    ax_info.text(0.0, 0.95, "\n".join(lines), va="top", fontsize=12, family="monospace")
+    # Lines wrapped to the half page at 10 pt (a monospace letter 0.6 of it: 42 letters in 3.5 in).
+    wrapped = [textwrap.fill(line, INFO_LINE_LETTERS, subsequent_indent="  ") for line in lines]
+    info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=10, family="monospace")
+    _fit_text_to_page(fig, info)
     ax_prof = fig.add_subplot(gs[1, :])
     km = course["distance_m"] / 1000
     ax_prof.fill_between(km, course["elevation_m"], course["elevation_m"].min() - 5, color="0.85")
@@ -164,8 +185,6 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     axp.set_ylim(mid - half, mid + half)
     ax_prof.set_xlabel("distance [km]")
     ax_prof.set_title("power to hold on each segment", fontsize=10)
-    ax_tab = fig.add_subplot(gs[2, :])
-    ax_tab.axis("off")
     tops = set(climb_tops(plan, course))
     cp = summary.get("exhausted_power_w", summary.get("cp_w"))  # what an empty rider can hold
 
@@ -191,34 +210,62 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", power_text(r),
              _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
-    table = ax_tab.table(cellText=rows, colLabels=["seg", "km", "W", "split at end"], loc="upper center",
-                         cellLoc="center", colWidths=[0.07, 0.19, 0.46, 0.28])
-    table.auto_set_font_size(False)
-    size = 13 if len(rows) <= 20 else (10 if len(rows) <= 32 else 8)
-    table.set_fontsize(size)
-    table.scale(1, 1.5 if len(rows) <= 20 else 1.15)
-    for (r, _), cell in table.get_celld().items():
-        if r == 0:
-            cell.set_text_props(fontweight="bold")
-    _fit_table_text(fig, table, size)
+    table_gs = gs[2, :].subgridspec(1, columns, wspace=0.04)
+    for c in range(columns):
+        ax_tab = fig.add_subplot(table_gs[0, c])
+        ax_tab.axis("off")
+        _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
+               [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
     return fig
 
 
-def _fit_table_text(fig, table, size):
-    """Shrink the table's font until its widest text fits its cell with the cell's padding (a
-    power "647, 422 for the last 430 m" ran out of its column and was cut). Text width scales
-    with the font size but for the renderer's rounding of small glyphs: measured again after
-    each shrink, a few rounds. (The page is saved to its drawn extent, so other texts cannot
-    run off it.)"""
+def _table(fig, ax, rows, rows_a_column, col_widths):
+    """The plan's table in ``ax``, from its top, rows as tall as ``rows_a_column`` rows and
+    the header fill the axes (at most :data:`TABLE_ROW_MAX_IN`), the font as large as the
+    row allows, then shrunk in a cell whose text does not fit it."""
+    box = ax.get_position()
+    height_in = box.height * fig.get_figheight()
+    row_in = min(TABLE_ROW_MAX_IN, height_in / (rows_a_column + 1))
+    frac = row_in * (len(rows) + 1) / height_in
+    table = ax.table(cellText=rows, colLabels=["seg", "km", "W", "split at end"], cellLoc="center",
+                     colWidths=col_widths, bbox=[0.0, 1.0 - frac, 1.0, frac])
+    table.auto_set_font_size(False)
+    size = min(13.0, TABLE_FONT_OF_ROW * row_in * 72)
+    table.set_fontsize(size)
+    for (r, _), cell in table.get_celld().items():
+        if r == 0:
+            cell.set_text_props(fontweight="bold")
+    _fit_table_text(fig, table)
+
+
+def _fit_text_to_page(fig, text, margin_in=0.1):
+    """Shrink ``text``'s font until it ends within the page (the page is A4, not its drawn
+    extent: a line "hardest effort: 52:51 at 96 % of your best 52:51 (442 W)" ran past it)."""
     renderer = fig.canvas.get_renderer()
+    right = fig.get_figwidth() * fig.dpi - margin_in * fig.dpi
     for _ in range(5):
-        fig.canvas.draw()
-        worst = max(c.get_text().get_window_extent(renderer).width
-                    / (c.get_window_extent(renderer).width * (1 - 2 * c.PAD)) for c in table.get_celld().values())
-        if worst <= 1.0:
+        x1 = text.get_window_extent(renderer).x1
+        if x1 <= right:
             return
-        size = size / worst * 0.98
-        table.set_fontsize(size)
+        x0 = text.get_window_extent(renderer).x0
+        text.set_fontsize(text.get_fontsize() * (right - x0) / (x1 - x0) * 0.98)
+
+
+def _fit_table_text(fig, table):
+    """Shrink each cell's font until its text fits the cell with the cell's padding (a power
+    "647, 422 for the last 430 m" ran out of its column and was cut); the other cells keep
+    the row's size. Text width scales with the font size but for the renderer's rounding of
+    small glyphs: measured again after each shrink, a few rounds."""
+    fig.canvas.draw()  # places the cells
+    renderer = fig.canvas.get_renderer()
+    for cell in table.get_celld().values():
+        room = cell.get_window_extent(renderer).width * (1 - 2 * cell.PAD)
+        text = cell.get_text()
+        for _ in range(5):
+            over = text.get_window_extent(renderer).width / room
+            if over <= 1.0:
+                break
+            text.set_fontsize(text.get_fontsize() / over * 0.98)
 
 
 # --------------------------------------------------------------------- index
