@@ -163,6 +163,23 @@ def test_steps_leave_the_power_where_the_plan_coasts():
     assert len(no_coasting) == 6 and not no_coasting["coast"].any()
 
 
+def test_neighbours_of_one_target_are_one_step():
+    """Tokyo's segments 5, 6 and 7 are all 484 W: three steps, two beeps asking for no change.
+    Neighbours that read the same watts join ("S1-2 400 W": 399.6 and 400.4 W both read 400),
+    not across a tuck, nor across a change of a watt."""
+    from ttpace.export import merge_equal_steps
+
+    plan = pd.DataFrame({"segment_id": [1, 2, 3, 4, 5, 6], "start_m": np.arange(6) * 1000.0,
+                         "end_m": np.arange(1, 7) * 1000.0, "power_w": [399.6, 400.4, 380.0, 380.4, 380.0, 381.0],
+                         "empty_at_m": np.nan})
+    trace = coasting_trace(lambda a, b: (b - a) if 3000 <= a < 4000 else 0.0, 6000.0)
+    steps = merge_equal_steps(plan_steps(plan, 330.0, trace))
+    assert steps["name"].tolist() == ["S1-2 400 W", "S3 380 W", "S4 tuck", "S5 380 W", "S6 381 W"]
+    assert steps[["start_m", "end_m"]].values.tolist() == [[0.0, 2000.0], [2000.0, 3000.0], [3000.0, 4000.0],
+                                                          [4000.0, 5000.0], [5000.0, 6000.0]]
+    assert steps["power_w"].tolist()[:2] == [399.6, 380.0]  # the first one's target
+
+
 def test_workout_has_no_target_where_the_plan_coasts(plan_files, tmp_path):
     """The FIT workout of a plan whose trace coasts 400 m of segment 2: that step is "open" (no
     target, read back by fitdecode), named "S2 tuck", its notes saying what to ride; the

@@ -199,6 +199,25 @@ def plan_steps(plan: pd.DataFrame, exhausted_power_w=None, trace: pd.DataFrame |
     return steps
 
 
+def merge_equal_steps(steps: pd.DataFrame) -> pd.DataFrame:
+    """:func:`plan_steps` with neighbours of one target joined, named after both ends
+    ("S5-7 484 W"): a new step of the same watts is a beep that asks for no change (Tokyo's
+    segments 5, 6 and 7 are all 484 W)."""
+    rows = []
+    for r in steps.itertuples(index=False):
+        last = rows[-1] if rows else None
+        if last is not None and not r.coast and not last["coast"] and round(r.power_w) == round(last["power_w"]) \
+                and last["end_m"] == r.start_m:
+            last["end_m"], last["last_segment_id"] = r.end_m, r.segment_id
+        else:
+            rows.append({**r._asdict(), "last_segment_id": r.segment_id})
+    out = pd.DataFrame(rows, columns=[*steps.columns, "last_segment_id"])
+    joined = out["last_segment_id"] != out["segment_id"]
+    out.loc[joined, "name"] = [f"S{int(a)}-{int(b)} {p:.0f} W" for a, b, p in
+                               zip(out["segment_id"][joined], out["last_segment_id"][joined], out["power_w"][joined])]
+    return out.drop(columns="last_segment_id")
+
+
 def _file_id(kind):
     from garmin_fit_sdk import Profile
 
@@ -372,7 +391,7 @@ def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_nam
         log.warning("%s: no trace beside the plan (%s): %s", plan_path,
                     Path(plan_path).with_suffix(".trace.parquet").name, "; ".join(lost))
     # From where the energy runs out the rider holds what an empty rider can (the race-plan page says the same).
-    steps = plan_steps(plan, summary.get("exhausted_power_w", summary.get("cp_w")), trace)
+    steps = merge_equal_steps(plan_steps(plan, summary.get("exhausted_power_w", summary.get("cp_w")), trace))
     if fmt == "fit-workout":
         data = workout_bytes(steps, name, fraction, (summary.get("physics_used") or {}).get("max_pedalling_speed_mps"))
     else:
