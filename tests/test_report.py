@@ -258,6 +258,11 @@ def test_race_plan_says_where_the_rider_tucks():
     assert power_column == ["400", "350, tuck 500 m", "300, 280 for the last 600 m, tuck 200 m"]
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
+    # The profile shades the two tucks, from where to where, with a legend saying what it is.
+    spans = [p.get_extents().transformed(ax.transData.inverted()) for ax in fig.axes for p in ax.patches
+             if p.get_alpha() == 0.2]
+    assert [(round(b.x0, 6), round(b.x1, 6)) for b in spans] == [(1.2, 1.7), (2.6, 2.8)]
+    assert "tuck: no pedalling" in said
     plt.close(fig)
 
 

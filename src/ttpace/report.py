@@ -189,7 +189,13 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     cp = summary.get("exhausted_power_w", summary.get("cp_w"))  # what an empty rider can hold
 
     # As the head unit's workout: split where the energy runs out and where the rider coasts.
-    steps_of = {sid: grp for sid, grp in plan_steps(plan, cp, trace).groupby("segment_id")}
+    steps = plan_steps(plan, cp, trace)
+    for i, step in enumerate(steps[steps["coast"]].itertuples()):
+        ax_prof.axvspan(step.start_m / 1000, step.end_m / 1000, color="C0", alpha=0.2, lw=0,
+                        label="tuck: no pedalling" if i == 0 else None)
+    if steps["coast"].any():
+        ax_prof.legend(loc="lower left", fontsize=8, frameon=False)
+    steps_of = {sid: grp for sid, grp in steps.groupby("segment_id")}
 
     def power_text(r):
         steps = steps_of[r.segment_id]
