@@ -623,6 +623,15 @@ CASES = {
         (d / "study.json").write_text(json.dumps({"course": {"file": "odd.parquet", "length_m": 2995.0}})) and
         ["race-plan", "--course", str(g.course), "--plan", str(g.plan), "--study", str(d / "study.json"), "-o",
          str(d / "out" / "page")], "study.json: course.length_m: a study of a 2995 m course"),
+    # A study of the calm plan beside a windy race day's plan: the page quoted the calm plan's range.
+    "race-plan-study-of-another-plan": lambda d, g: (
+        (d / "study.json").write_text(json.dumps({"missed_targets": {"plan": "calm", "power_w": [1.0, 2.0],
+                                                                     "p5_s": 1.0, "p95_s": 2.0}})) and
+        ["race-plan", "--course", str(g.course), "--plan", str(g.plan), "--study", str(d / "study.json"), "-o",
+         str(d / "out" / "page")], "study.json: missed_targets.power_w: a study of the plan 'calm', not of"),
+    "study-output-is-its-summary": lambda d, g: (
+        [str(d / "m.json") if a.endswith(".parquet") else a for a in _study(d, g, "missed-targets")],
+        "m.json: is the study's table"),
     "study-plan-for-another-course": lambda d, g: (
         _study(d, g, "wind-grid")[:3] + [str(_odd_course(d)[0])] + _study(d, g, "wind-grid")[4:],
         f"{g.plan}: column end_m: the plan ends at"),

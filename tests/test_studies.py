@@ -126,3 +126,35 @@ def test_run_study_names_a_figure_that_plots_draws_with_the_configs_numbers():
         assert fig.axes
     # Rain draws nothing.
     assert studies.run_study("rain", lambda p: model(), plans, cfg, 5)["figure"] is None
+
+
+def test_missed_targets_of_one_plan_are_raced_in_its_own_weather():
+    """The race-plan page's range came from a study that raced the calm plan in calm air, so a
+    windy race day's page quoted another plan's range. A study of one plan races that plan in
+    the weather it was made for: its races with no miss (sd 0) are the plan's own race in that
+    wind, not the calm one; its summary carries the powers the page checks. Several plans
+    (the paper's study) still race the calm one in calm air."""
+    from dataclasses import replace
+
+    from ttpace.config import StudiesConfig
+
+    windy = replace(model().params, wind_speed_mps=6.0, wind_from_deg=90.0)
+    windy_plan = PLAN * 1.01
+    cfg = StudiesConfig(missed_targets={"races": 4, "sd_fraction": 0.0, "stretch_m": [1200, 4800]})
+
+    def build(params):
+        return RaceModel(COURSE, SEGS, TT, params)
+
+    own = float(build(windy).simulate(windy_plan[None]).finish_time_s[0])
+    in_calm = float(model().simulate(windy_plan[None]).finish_time_s[0])
+    assert abs(own - in_calm) > 1.0  # the wind matters on this course: the test can tell them apart
+    out = studies.run_study("missed-targets", build, {"windy": (windy_plan, windy)}, cfg, 5)
+    assert out["table"]["finish_time_s"].tolist() == [own] * 4
+    s = out["summary"]["missed_targets"]
+    assert s["planned_s"] == own and s["plan"] == "windy" and s["power_w"] == windy_plan.tolist()
+    assert out["summary"]["raced_in"] == {"wind_speed_mps": 6.0, "wind_from_deg": 90.0, "rain": False}
+    both = studies.run_study("missed-targets", build, {"windy": (windy_plan, windy), "calm": (PLAN, model().params)},
+                             cfg, 5)
+    calm_t = float(model().simulate(PLAN[None]).finish_time_s[0])
+    assert both["table"]["finish_time_s"].tolist() == [calm_t] * 4
+    assert both["summary"]["missed_targets"]["plan"] == "calm"

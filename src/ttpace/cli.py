@@ -245,6 +245,9 @@ def _study(args):
 
     out = Path(args.output)
     summary_path = out.with_name(out.name.split(".")[0] + ".json")
+    if out.suffix.lower() == ".json":
+        raise InputError("-o", str(out), "is the study's table (Parquet, CSV for rain); its JSON summary is "
+                         f"written beside it ({summary_path.name} of -o {out.with_suffix('.parquet').name})")
     if args.kind != "rain" and not args.figure:
         raise InputError("--figure", args.kind, "this study draws a figure; give its path without extension")
     check_paths({**_model_inputs(args), "--plans": args.plans,
@@ -567,7 +570,8 @@ def build_parser():
     st.add_argument("--segments")
     st.add_argument("--rider", required=True)
     st.add_argument("--rider-card", help=RECORDED_CARD_HELP)
-    st.add_argument("--plans", nargs="+", required=True, help="plan CSVs (with their JSON); one must be calm")
+    st.add_argument("--plans", nargs="+", required=True, help="plan CSVs (with their JSON); one must be calm, "
+                    "raced in calm air, but for missed-targets of one plan, raced in the weather it was made for")
     _option(st, "--speeds", "studies.wind_grid.speeds_mps", _floats, metavar="MPS,MPS,...")
     _option(st, "--directions", "studies.wind_grid.directions", int)
     _option(st, "--random-winds", "studies.random_winds", int)
@@ -577,8 +581,9 @@ def build_parser():
     _option(st, "--seed", "studies.seed", int)
     _add_settings(st)
     st.add_argument("--name", required=True, help="RIDER-COURSE, for figure titles")
-    st.add_argument("-o", "--output", required=True, help="table (Parquet, or CSV for rain); JSON summary beside")
-    st.add_argument("--figure", help="figure path without extension (every kind but rain)")
+    st.add_argument("-o", "--output", required=True, help="the study's table: Parquet (CSV for rain); its JSON "
+                    "summary is written beside it, NAME.json")
+    st.add_argument("--figure", help="figure path without extension: required for every kind but rain")
     st.set_defaults(func=_study)
 
     sg = sub.add_parser("plot-strategies", help="every rider's plan on one course, over its profile")

@@ -326,7 +326,9 @@ class Config(_Section):
                              + " (a study's file beside the plans)")
         if self.report.race_plan_weather not in self.weather:
             raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not a weather "
-                             f"scenario (known: {', '.join(self.weather)})")
+                             f"scenario (known: {', '.join(self.weather)}; a weather section given replaces the "
+                             "default scenarios, so name one of these in report.race_plan_weather or add "
+                             f"{self.report.race_plan_weather!r} to it)")
         if self.weathers and self.report.race_plan_weather not in self.weathers:
             raise ValueError(f"report.race_plan_weather: {self.report.race_plan_weather!r} is not among the weathers "
                              f"run ({', '.join(self.weathers)}): its plan goes on the race-plan page, so set it to "

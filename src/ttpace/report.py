@@ -315,6 +315,12 @@ def index_sections(cfg) -> list[tuple[str, str, str, str]]:
     ]
 
 
+def _same_powers(raced, planned) -> bool:
+    """The study's plan is this one: the same powers, to the CSV's 10 significant figures."""
+    raced, planned = np.asarray(raced, float), np.asarray(planned, float)
+    return raced.shape == planned.shape and bool(np.allclose(raced, planned, rtol=1e-9, atol=0.0))
+
+
 def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None, rider_card=None,
                      rider_name=None, course_name="", weather_name=""):
     """:func:`race_plan_page` from the files of the earlier stages (what ``ttpace race-plan`` draws).
@@ -346,6 +352,13 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
         if studied is not None and not abs(float(studied) - length) <= 1.0:
             raise InputError(study_path, "course.length_m", f"a study of a {float(studied):.0f} m course, but the "
                              f"course {course_path} is {length:.0f} m long: a study of another course")
+        raced = ((study.get("missed_targets") or {}) if isinstance(study, dict) else {}).get("power_w")
+        if raced is not None and not _same_powers(raced, plan["power_w"]):
+            # A windy race day's page quoted the calm plan's range.
+            raced_name = study["missed_targets"].get("plan", "another plan")
+            raise InputError(study_path, "missed_targets.power_w", f"a study of the plan {raced_name!r}, not of "
+                             f"{Path(plan_path).name}: its range is not this plan's (study this plan: ttpace study "
+                             "missed-targets --plans with this plan alone)")
     if rider_card:
         name = read_card(rider_card).name
     else:  # the name on the card the plan was made with, else its folder's

@@ -167,7 +167,9 @@ def run_study(kind: str, build_model, plans: dict, cfg, seed: int,
               stretch_where="studies.missed_targets.stretch_m", name="") -> dict:
     """One study of one rider's plans on one course.
 
-    ``plans``: label -> (power per segment, ModelParams the plan was made for);
+    ``plans``: label -> (power per segment, ModelParams the plan was made for); every
+    study races the calm, dry plan in calm air, except a missed-targets study of one plan,
+    which races it in the weather it was made for (the race plan's own range);
     ``build_model(params)`` -> RaceModel; ``cfg``: the ``studies`` config section;
     ``name``: RIDER-COURSE for the figure's title. Returns ``{"table": DataFrame,
     "table_meta": dict, "summary": dict, "figure": (plots function name, arguments) or None}``;
@@ -176,6 +178,23 @@ def run_study(kind: str, build_model, plans: dict, cfg, seed: int,
     """
     from .errors import InputError
 
+    # Every study draws from one independent, reproducible stream per kind, all from the seed.
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(len(KINDS))[KINDS.index(kind)])
+    if kind == "missed-targets" and len(plans) == 1:
+        # One plan (the race plan's own range, which its page quotes): raced in the weather it
+        # was made for. The race-plan page of a windy race-day plan quoted the calm plan's range.
+        ((label, (power, params)),) = plans.items()
+        model = build_model(params)
+        planned_s = float(model.simulate(np.asarray(power, float)[None]).finish_time_s[0])
+        if not np.isfinite(planned_s):
+            raise InputError("--plans", label, "this plan does not reach the line in the weather it was made for")
+        summary = {"kind": kind, "plan": label, "seed": seed,
+                   "raced_in": {"wind_speed_mps": params.wind_speed_mps, "wind_from_deg": params.wind_from_deg,
+                                "rain": params.rain}}
+        out = {"summary": summary}
+        _missed_targets_study(out, model, label, power, planned_s, cfg.missed_targets, rng, stretch_where, name,
+                              {"kind": kind, "seed": seed})
+        return out
     calm_labels = [k for k, (_, p) in plans.items() if p.wind_speed_mps == 0 and not p.rain]
     if not calm_labels:
         raise InputError("--plans", ",".join(plans), "the study needs a plan for calm, dry weather")
@@ -183,8 +202,6 @@ def run_study(kind: str, build_model, plans: dict, cfg, seed: int,
     base = calm(plans[calm_label][1])
     calm_power = plans[calm_label][0]
     model = build_model(base)
-    # One independent, reproducible stream per kind of study, all from the configured seed.
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(len(KINDS))[KINDS.index(kind)])
     calm_times = {k: float(model.simulate(p[None]).finish_time_s[0]) for k, (p, _) in plans.items()}
     unfinished = [k for k, t in calm_times.items() if not np.isfinite(t)]
     if unfinished:
@@ -230,30 +247,38 @@ def run_study(kind: str, build_model, plans: dict, cfg, seed: int,
         out["table"], out["table_meta"] = rain, meta
         summary["rain"] = [{**r, "finish_time_s": _finite(r["finish_time_s"])} for r in rain.to_dict("records")]
     elif kind == "missed-targets":
-        m = cfg.missed_targets
-        stretch = tuple(m.stretch_m) if m.stretch_m is not None else longest_climb(model.segments)
-        first, last = check_stretch(model.segments, stretch, stretch_where)
-        miss = missed_targets(model, calm_power, m.races, m.sd_fraction, rng, stretch)
-        out["table"] = miss
-        out["table_meta"] = {**meta, "n": m.races, "sd_fraction": m.sd_fraction, "stretch_m": list(stretch)}
-        over = f"km {model.segments['start_m'].iloc[first] / 1000:.1f}-{model.segments['end_m'].iloc[last] / 1000:.1f}"
-        out["figure"] = ("distributions", ({"finishing": miss["finish_time_s"], over: miss["stretch_time_s"]},
-                                           "time [s]", f"{name}: {m.races:,} races missing each target by "
-                                           f"N(0, ({m.sd_fraction:g} P)²)", {"finishing": calm_times[calm_label]},
-                                           True))
-        finished = np.isfinite(miss["finish_time_s"])
-        summary["missed_targets"] = {
-            "n": m.races, "sd_fraction": m.sd_fraction, "planned_s": calm_times[calm_label],
-            "median_s": _finite(miss["finish_time_s"].median()), "sd_s": _finite(miss["finish_time_s"][finished].std()),
-            "p5_s": _finite(miss["finish_time_s"].quantile(0.05)),
-            "p95_s": _finite(miss["finish_time_s"].quantile(0.95)),
-            "stalled_fraction": float(1.0 - finished.mean()),
-            "stretch_m": [float(model.segments["start_m"].iloc[first]), float(model.segments["end_m"].iloc[last])],
-            "stretch_median_s": _finite(miss["stretch_time_s"].median()),
-            "stretch_p5_s": _finite(miss["stretch_time_s"].quantile(0.05)),
-            "stretch_p95_s": _finite(miss["stretch_time_s"].quantile(0.95)),
-            "exhausted_fraction": float(miss["exhausted"].mean())}
+        _missed_targets_study(out, model, calm_label, calm_power, calm_times[calm_label], cfg.missed_targets, rng,
+                              stretch_where, name, meta)
     return out
+
+
+def _missed_targets_study(out, model, label, power, planned_s, m, rng, stretch_where, name, meta):
+    """The missed-targets study of the plan ``label`` (its powers ``power``, ``planned_s`` its
+    time in ``model``'s weather) into ``out``: its table, the metadata, the figure and the
+    summary's ``missed_targets``."""
+    stretch = tuple(m.stretch_m) if m.stretch_m is not None else longest_climb(model.segments)
+    first, last = check_stretch(model.segments, stretch, stretch_where)
+    miss = missed_targets(model, power, m.races, m.sd_fraction, rng, stretch)
+    out["table"] = miss
+    out["table_meta"] = {**meta, "n": m.races, "sd_fraction": m.sd_fraction, "stretch_m": list(stretch)}
+    over = f"km {model.segments['start_m'].iloc[first] / 1000:.1f}-{model.segments['end_m'].iloc[last] / 1000:.1f}"
+    out["figure"] = ("distributions", ({"finishing": miss["finish_time_s"], over: miss["stretch_time_s"]},
+                                       "time [s]", f"{name}: {m.races:,} races missing each target by "
+                                       f"N(0, ({m.sd_fraction:g} P)²)", {"finishing": planned_s}, True))
+    finished = np.isfinite(miss["finish_time_s"])
+    out["summary"]["missed_targets"] = {
+        "n": m.races, "sd_fraction": m.sd_fraction, "plan": label, "planned_s": planned_s,
+        # The plan raced, for the race-plan page to check the study is of its plan.
+        "power_w": [float(x) for x in np.asarray(power, float)],
+        "median_s": _finite(miss["finish_time_s"].median()), "sd_s": _finite(miss["finish_time_s"][finished].std()),
+        "p5_s": _finite(miss["finish_time_s"].quantile(0.05)),
+        "p95_s": _finite(miss["finish_time_s"].quantile(0.95)),
+        "stalled_fraction": float(1.0 - finished.mean()),
+        "stretch_m": [float(model.segments["start_m"].iloc[first]), float(model.segments["end_m"].iloc[last])],
+        "stretch_median_s": _finite(miss["stretch_time_s"].median()),
+        "stretch_p5_s": _finite(miss["stretch_time_s"].quantile(0.05)),
+        "stretch_p95_s": _finite(miss["stretch_time_s"].quantile(0.95)),
+        "exhausted_fraction": float(miss["exhausted"].mean())}
 
 
 def study_plans(course, rider, rider_card, segments, plan_paths, kind, cfg, name, stretch_where) -> dict:

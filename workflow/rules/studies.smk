@@ -189,17 +189,14 @@ rule convergence:
 
 
 # The race plan's own missed-target range (the race-plan page quotes it): the
-# configured model's plans, not the paper's.
+# configured model's plan for the race-plan weather, raced in that weather.
 rule race_plan_missed_targets:
     input:
         course="results/courses/{course}.parquet",
         segments="results/courses/{course}.segments.csv",
         rider="results/riders/{rider}.json",
         card=rider_card,
-        plans=lambda wc: expand(
-            "results/plans/{{rider}}/{{course}}/{weather}.csv",
-            weather=weathers_for(wc.course),
-        ),
+        plans=f"results/plans/{{rider}}/{{course}}/{RACE_PLAN_WEATHER}.csv",
     output:
         table="results/plans/{rider}/{course}/missed-targets.parquet",
         summary="results/plans/{rider}/{course}/missed-targets.json",
