@@ -169,12 +169,63 @@ def test_optimize_cli_writes_the_checks_and_the_page_says_them(tmp_path):
     def said(x):  # tenths under 10 s
         return f"{x:.1f}" if abs(x) < 10 else f"{x:.0f}"
 
-    assert lines[1] == (f"saves {said(summary['saved_vs_even_s'])} s on even pacing, "
+    # Ganna's bests on record are 4 and 20 min (data/riders/ganna.mmp.csv): the park loop's
+    # race (about 13 min) has the 4-min one, which the plan's own 4-min best stays under.
+    rec = summary["against_record"]
+    assert rec["duration_s"] == 240.0 and rec["recorded_w"] == 607.0 and rec["longest_recorded_s"] == 1200.0
+    assert rec["within"] is True and rec["ratio"] < 1.0
+    assert lines[1] == f"on record: 4:00 at {rec['ratio'] * 100:.1f} % of your best 4:00 (607 W)"
+    assert lines[2] == (f"saves {said(summary['saved_vs_even_s'])} s on even pacing, "
                         f"{said(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
     # The park loop's twenty right-angle corners cost time (issue 11 wants it on the page).
     assert summary["time_lost_in_corners_s"] > 0
-    assert lines[2] == f"corners cost {summary['time_lost_in_corners_s']:.0f} s (braking in and out)"
+    assert lines[3] == f"corners cost {summary['time_lost_in_corners_s']:.0f} s (braking in and out)"
     course_df = pd.read_parquet(course)
     fig = plots.plan_vs_curve(course_df, {"default": trace}, read_fitted(tmp_path / "ganna.json"), "park")
     marker = [ln for ln in fig.axes[2].lines if ln.get_marker() == "o"][0]
     assert marker.get_xdata()[0] == h["duration_s"] and marker.get_ydata()[0] == pytest.approx(100 * h["ratio"])
+
+
+def test_a_plan_against_the_riders_own_record():
+    """The curve is a fit: a coach's rider fitted from two training rides had a curve 27 W above
+    his own 30-min best, and a plan of 325.6 W for 27:19 passed its check against the curve.
+    Against the rider's bests, worked by hand: 30 s at 600 W then 570 s at 300 W has a best
+    minute of (30 x 600 + 30 x 300) / 60 = 450 W and a best 10 minutes of 315 W; against
+    bests of 500 W (1 min) and 400 W (10 min) the minute is the hardest, at 90 %; against 400
+    W for a minute, 112.5 %, above the record. A best longer than the race is no measure;
+    with none as short as the race there is no check."""
+    t = np.arange(1.0, 601.0)
+    p = np.where(t <= 30, 600.0, 300.0)
+    rider = {"points": {"duration_s": [60.0, 600.0, 1800.0], "power_w": [500.0, 400.0, 300.0]}}
+    rec = fz.against_record(t, p, rider)
+    assert rec == {"duration_s": 60.0, "plan_w": pytest.approx(450.0, rel=1e-12), "recorded_w": 500.0,
+                   "ratio": pytest.approx(0.9, rel=1e-12), "longest_recorded_s": 1800.0, "within": True}
+    rec = fz.against_record(t, p, {"points": {"duration_s": [60.0, 600.0], "power_w": [400.0, 300.0]}})
+    assert rec["ratio"] == pytest.approx(1.125, rel=1e-12) and rec["within"] is False
+    assert fz.against_record(t, p, {"points": {"duration_s": [1800.0], "power_w": [300.0]}}) is None
+    assert fz.against_record(t, p, {}) is None
+
+
+def test_optimize_warns_when_the_plan_is_above_the_riders_record(tmp_path, capsys):
+    """A coach takes the plan to the road from the terminal: a plan within the curve but above
+    the rider's own best is said there, with the duration and the file of the bests. Ganna's
+    4-min best lowered to 450 W (his plan's 4-min best on the park loop is above it; the fit
+    itself is left as it was)."""
+    import json
+
+    from ttpace.cli import main as cli
+
+    course, plan, rider = tmp_path / "park.parquet", tmp_path / "plan.csv", tmp_path / "ganna.json"
+    cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)])
+    cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(rider)])
+    fitted = json.loads(rider.read_text())
+    fitted["points"]["power_w"][0] = 450.0  # the 240-s point
+    rider.write_text(json.dumps(fitted))
+    capsys.readouterr()
+    assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card",
+                str(REPO / "data/riders/ganna.yaml"), "-o", str(plan)]) == 0
+    rec = json.loads(plan.with_suffix(".json").read_text())["against_record"]
+    assert rec["within"] is False and rec["duration_s"] == 240.0 and rec["recorded_w"] == 450.0
+    err = capsys.readouterr().err
+    assert f"plan.csv: the plan asks {rec['plan_w']:.0f} W for 4:00, {rec['ratio'] * 100:.1f} % of the rider's " \
+           "best on record for that long (450 W, " in err and "ganna.mmp.csv" in err

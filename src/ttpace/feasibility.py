@@ -78,6 +78,35 @@ def hardest_effort(time_s, power_w, rider: dict) -> dict:
             "ratio": float(mmp[i] / curve[i])}
 
 
+def against_record(time_s, power_w, rider: dict) -> dict | None:
+    """The plan against the rider's own record: its maximal mean power at each duration the
+    rider has a best for (the points the curve was fitted to, ``rider["points"]``, as the
+    envelope made them: the best for a duration is at least the best for any longer one),
+    where it is highest against that best.
+
+    The curve the plans keep within is a fit: between and past the points it is the model's
+    word, not the rider's (a coach's rider fitted from two training rides had a curve 27 W
+    above his own 30-min best, and a plan of 325.6 W for 27:19 passed its check). Returns
+    ``duration_s``, ``plan_w``, ``recorded_w``, ``ratio``, ``longest_recorded_s`` (the
+    longest best on record, of any length) and ``within`` (the ratio at most 1 plus
+    :data:`SIMULATOR_ERROR`); None when no best on record is as short as the race.
+    """
+    points = rider.get("points") or {}
+    d_rec = np.asarray(points.get("duration_s") or [], float)
+    p_rec = np.asarray(points.get("power_w") or [], float)
+    t, p = np.asarray(time_s, float), np.asarray(power_w, float)
+    usable = (d_rec >= MIN_DURATION_S) & (d_rec <= np.floor(t[-1] + 1e-9)) & (p_rec > 0)
+    if not usable.any():
+        return None
+    d, mmp = maximal_mean_power(t, p)
+    plan_w = np.interp(d_rec[usable], d, mmp)  # whole seconds: every recorded duration of a fit is one
+    ratio = plan_w / p_rec[usable]
+    i = int(np.argmax(ratio))
+    return {"duration_s": float(d_rec[usable][i]), "plan_w": float(plan_w[i]), "recorded_w": float(p_rec[usable][i]),
+            "ratio": float(ratio[i]), "longest_recorded_s": float(d_rec.max()),
+            "within": bool(ratio[i] <= 1.0 + SIMULATOR_ERROR)}
+
+
 def within_curve(hardest: dict, tolerance=SIMULATOR_ERROR) -> bool:
     """True when the hardest effort is at most the curve, within the simulator's error."""
     return bool(hardest["ratio"] <= 1.0 + tolerance)
@@ -86,7 +115,8 @@ def within_curve(hardest: dict, tolerance=SIMULATOR_ERROR) -> bool:
 def plan_checks(model, powers, trace=None) -> dict:
     """Every plan-JSON key of the feasibility check and the pacing rules, for one plan.
 
-    ``hardest_effort``, ``within_curve`` and ``simulator_error``; the plan against
+    ``hardest_effort``, ``within_curve`` and ``simulator_error``; ``against_record`` (the
+    plan against the rider's own bests, :func:`against_record`); the plan against
     even pacing and against the gradient rule (:mod:`ttpace.pacing_rules`), raced in the
     same model: ``saved_vs_even_s``, ``saved_vs_gradient_rule_s`` (positive: the
     plan is faster) and what those rules ride (``even_power_w``,
@@ -107,6 +137,7 @@ def plan_checks(model, powers, trace=None) -> dict:
     return {
         "hardest_effort": hardest,
         "within_curve": within_curve(hardest),
+        "against_record": against_record(t, trace["power_w"].to_numpy(float), model.rider),
         "simulator_error": SIMULATOR_ERROR,
         "fatigue_model": model.params.fatigue,
         "exhausted_power_w": model.exhausted_power_w,

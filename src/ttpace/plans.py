@@ -188,6 +188,7 @@ def plans_summary_table(plan_paths) -> pd.DataFrame:
             "finish_time_s": summary.get("finish_time_s"),
             "hardest_effort_s": hardest.get("duration_s"), "hardest_effort_ratio": hardest.get("ratio"),
             "within_curve": summary.get("within_curve"),
+            "record_ratio": (summary.get("against_record") or {}).get("ratio"),
             "saved_vs_even_s": summary.get("saved_vs_even_s"),
             "saved_vs_gradient_rule_s": summary.get("saved_vs_gradient_rule_s"),
             "power_cv_excluding_start": power_variation(table),
@@ -500,6 +501,7 @@ SUMMARY_NUMBERS = {
     "saved_vs_even_s": (-np.inf, np.inf, True), "saved_vs_gradient_rule_s": (-np.inf, np.inf, True),
 }
 HARDEST_EFFORT_KEYS = ("duration_s", "plan_w", "curve_w", "ratio")
+RECORD_KEYS = ("duration_s", "plan_w", "recorded_w", "ratio", "longest_recorded_s")
 
 
 def _finite(v) -> bool:
@@ -528,6 +530,11 @@ def check_plan_summary(summary: dict, summary_path):
             _finite(hardest.get(k)) and hardest[k] >= 0 for k in HARDEST_EFFORT_KEYS)):
         raise InputError(summary_path, "hardest_effort", f"must be an object of {', '.join(HARDEST_EFFORT_KEYS)} "
                          f"(numbers, not negative), got {hardest!r}")
+    record = summary.get("against_record")
+    if record is not None and not (isinstance(record, dict) and all(
+            _finite(record.get(k)) and record[k] >= 0 for k in RECORD_KEYS)):
+        raise InputError(summary_path, "against_record", f"must be null or an object of {', '.join(RECORD_KEYS)} "
+                         f"(numbers, not negative), got {record!r}")
 
 
 def check_summary_is_of_plan(summary: dict, summary_path, plan: pd.DataFrame):

@@ -72,6 +72,13 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
         lines.append(f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
                      + (f" ({h['plan_w']:.0f} W)" if h.get("plan_w") is not None else "")
                      + ("" if summary.get("within_curve", True) else " (beyond your curve!)"))
+    rec = summary.get("against_record")
+    if rec:  # the curve is a fit: the rider's own bests say where it is more than the model's word
+        d = _m_ss(rec["duration_s"])
+        lines.append(f"on record: {d} at {rec['ratio'] * 100:.1f} % of your best {d} ({rec['recorded_w']:.0f} W)"
+                     + ("" if rec.get("within", True) else " (above it!)"))
+        if h and h["duration_s"] > rec["longest_recorded_s"]:
+            lines.append(f"past {_m_ss(rec['longest_recorded_s'])}, your longest on record, the curve extrapolates")
     if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
