@@ -436,6 +436,9 @@ CASES = {
     "aero-wind-from-nan": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card), "--wind-speed-mps", "3",
                                          "--wind-from-deg", "nan"], "--wind-from-deg"),
     "aero-ride-without-power": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card)], g.gpx.name),
+    # A wind with no direction was taken from the north (CdA 0.050, the fit's bound).
+    "aero-wind-without-direction": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card),
+                                                  "--wind-speed-mps", "4"], "--wind-from-deg: needed with"),
     # ---- an output beside a checked one that is a folder: refused before anything is renamed
     "course-svg-beside-png-is-folder": lambda d, g: (
         (d / "out" / "course-road-segments.svg").mkdir(parents=True) or _course_cmd(d, g.gpx, "--name", "road"),

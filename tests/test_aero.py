@@ -195,6 +195,23 @@ def test_rolling_resistance_above_road_tyres_is_warned_of(ride_files, shared_dat
     assert f"C_rr {crr:.4f} is above 0.012" in captured.err and "steady riding" in captured.err
 
 
+def test_a_fit_the_power_balance_does_not_explain_is_said(ride_files, shared_data, tmp_path, capsys):
+    """The Edge 810 ride's 600-2400 s gave CdA 0.456 with its virtual elevation 15 m rms from the
+    recorded one, and no word; the simulated ride (no braking, no stops) fits to centimetres and
+    is not warned of. The threshold is aero.POOR_FIT_RMSE_M (5 m)."""
+    assert cli(["aero", str(ride_files["ride"]), "--rider-card", str(ride_files["card"]), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["rmse_elevation_m"] < 1.0 and "rms" not in captured.err
+    card = tmp_path / "card.yaml"
+    card.write_text("name: Unknown\nmass_kg: 75\nbike_mass_kg: 8\n")
+    ride = shared_data / "rides" / "Edge810-Vector-2013-08-16-15-35-10.fit"
+    assert cli(["aero", str(ride), "--rider-card", str(card), "--from-s", "600", "--to-s", "2400", "--json"]) == 0
+    captured = capsys.readouterr()
+    rmse = json.loads(captured.out)["rmse_elevation_m"]
+    assert rmse > aero.POOR_FIT_RMSE_M
+    assert f"misses the recorded one by {rmse:.1f} m rms (over 5 m)" in captured.err and "do not copy" in captured.err
+
+
 def test_a_stretch_with_missing_ends_or_an_unmeasured_cda_is_said(ride_files, shared_data, tmp_path, capsys):
     """A stretch asked for that the ride does not cover (a timer stop at its start, --to-s past
     the end) is fitted on what is there, and said; a CdA whose standard error is over a quarter

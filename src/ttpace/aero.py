@@ -45,6 +45,12 @@ POORLY_DETERMINED_CDA_FRACTION = 0.25
 #: Readings missing at either end of the stretch asked for, beyond which the stretch fitted is
 #: said (a timer stop, or --to-s past the ride's end) [s].
 STRETCH_SHORTFALL_S = 30.0
+#: Elevation rmse [m] above which the virtual elevation does not follow the recorded one: a
+#: head unit's barometric altitude drifts by some 1-3 m over a ride, and a stretch of steady
+#: riding that the power balance explains follows it to within that (the README's stretch of
+#: the Edge 810 ride: 3.5 m); 15-25 m (whole rides with stops, a stretch with braked
+#: descents) means energy lost that the power meter did not see, and a CdA to distrust.
+POOR_FIT_RMSE_M = 5.0
 #: Starting values of the fit: a road position and a good tyre.
 _CDA0_M2, _CRR0 = 0.3, 0.005
 
@@ -128,7 +134,7 @@ def ride_series(path, from_s=None, to_s=None):
             valid)
 
 
-def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_from_deg=0.0,
+def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_from_deg=None,
              temperature_c=None, params: ph.ModelParams | None = None) -> dict:
     """CdA and C_rr of a ride by least squares of virtual against recorded elevation (lmfit).
 
@@ -139,6 +145,11 @@ def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_f
     from .rider import read_card
 
     ph.check_field("wind_speed_mps", wind_speed_mps, "--wind-speed-mps")
+    if wind_speed_mps and wind_from_deg is None:
+        # A wind with no direction was taken from the north: CdA 0.050, the fit's bound (a coach's run).
+        raise InputError("--wind-from-deg", "", f"needed with --wind-speed-mps {wind_speed_mps:g}: the direction the "
+                         "wind blows from, degrees clockwise from north")
+    wind_from_deg = 0.0 if wind_from_deg is None else wind_from_deg
     ph.check_field("wind_from_deg", wind_from_deg, "--wind-from-deg")
     card = read_card(card_path, need_cda=False)  # the CdA is what is measured here
     phys = ph.resolve(params or ph.ModelParams(), card)
@@ -201,10 +212,16 @@ def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_f
                     path, cda, "unknown" if cda_se is None else f"{cda_se:.3f} m²",
                     POORLY_DETERMINED_CDA_FRACTION * 100)
 
+    rmse_m = float(np.sqrt(np.mean(res**2)))
+    if rmse_m > POOR_FIT_RMSE_M:
+        log.warning("%s: the virtual elevation misses the recorded one by %.1f m rms (over %.0f m): the power "
+                    "balance does not explain this stretch (braking, stops, drafting, wind?); do not copy CdA or "
+                    "C_rr into a card, choose a stretch of steady riding (--from-s/--to-s)", path, rmse_m,
+                    POOR_FIT_RMSE_M)
     return {
         "cda_m2": float(result.params["cda_m2"].value), "cda_m2_stderr": stderr("cda_m2"),
         "crr": float(result.params["crr"].value), "crr_stderr": stderr("crr"),
-        "rmse_elevation_m": float(np.sqrt(np.mean(res**2))), "n_points": int(t.size),
+        "rmse_elevation_m": rmse_m, "n_points": int(t.size),
         "n_intervals_used": int(valid.sum()), "at_bounds": at_bounds,
         "segment": {"from_s": float(t[0]), "to_s": float(t[-1]),
                     "distance_m": float(np.sum((0.5 * (v[1:] + v[:-1]) * np.diff(t))[valid]))},

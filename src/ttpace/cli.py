@@ -526,7 +526,8 @@ def build_parser():
     ae.add_argument("--from-s", type=float, help="start of the segment used [s from the ride's start]")
     ae.add_argument("--to-s", type=float, help="end of the segment used [s from the ride's start]")
     ae.add_argument("--wind-speed-mps", type=float, default=0.0, help="wind speed (default: calm air)")
-    ae.add_argument("--wind-from-deg", type=float, default=0.0, help="direction the wind blows from")
+    ae.add_argument("--wind-from-deg", type=float, help="direction the wind blows from [deg clockwise from north]; "
+                    "needed with --wind-speed-mps")
     ae.add_argument("--json", action="store_true", help="print one JSON object")
     ae.add_argument("--figure", help="figure of virtual against recorded elevation, path without extension")
     ae.set_defaults(func=_aero)
