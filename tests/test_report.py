@@ -291,9 +291,20 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
     summary = {"finish_time_s": 36000.0, "exhausted_power_w": 1000.0,
                "hardest_effort": {"duration_s": 35999.0, "plan_w": 1234.0, "ratio": 0.99},
                "saved_vs_even_s": 123.4, "saved_vs_gradient_rule_s": 12.3}
-    fig = race_plan_page(course, plan, summary, None, "A Rider", "a course", "calm", {})
+    study = {"missed_targets": {"sd_fraction": 0.02, "p5_s": 35000.0, "p95_s": 37000.0, "stretch_m": [0.0, b[1]],
+                                "stretch_median_s": 3700.0}}  # a fourth line in the title, a longer note
+    fig = race_plan_page(course, plan, summary, study, "A Rider", "a course", "calm", {},
+                         ["a-very-long-name-of-a-rider.workout.fit", "a-very-long-name-of-a-rider.course.fit"])
     fig.canvas.draw()  # the cells' texts are placed when drawn
     renderer = fig.canvas.get_renderer()
+    # The title's four lines ran into the map's title, and ten lines of notes into the profile's.
+    title = fig._suptitle.get_window_extent(renderer)
+    for ax in fig.axes:
+        assert not title.overlaps(ax.title.get_window_extent(renderer)) or not ax.title.get_text()
+        for note in ax.texts:
+            if note.get_text().startswith("length"):
+                assert note.get_window_extent(renderer).y0 >= ax.get_window_extent(renderer).y0 - 0.5
+                assert note.get_fontsize() >= 7.5, note.get_fontsize()
     tables = [t for ax in fig.axes for t in ax.tables]
     assert len(tables) == (1 if segments <= 32 else 2)
     cells = [c for t in tables for c in t.get_celld().values()]

@@ -29,8 +29,10 @@ ONE_COLUMN_MAX_ROWS = 32
 #: the font's size as a fraction of the row's height (a cell's text with its padding).
 TABLE_ROW_MAX_IN = 0.3
 TABLE_FONT_OF_ROW = 0.7
+#: Height of a line of the page's title, a fraction of the page (13 pt with its spacing).
+TITLE_LINE_FRACTION = 0.0195
 #: Letters of a line of the page's notes beside the map before it wraps.
-INFO_LINE_LETTERS = 42
+INFO_LINE_LETTERS = 52
 
 
 def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0):
@@ -120,11 +122,16 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     columns = 1 if len(plan) <= ONE_COLUMN_MAX_ROWS else 2
     rows_a_column = -(-len(plan) // columns)
     # A long table takes room from the map and the profile rather than shrinking its font.
-    table_ratio = 2.3 if rows_a_column <= 20 else 3.4
-    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 1.0, table_ratio], hspace=0.3, wspace=0.25,
-                          top=0.9, bottom=0.02, left=0.09, right=0.91)
+    long_table = rows_a_column > 20
     t_finish = summary["finish_time_s"]
     miss = (study or {}).get("missed_targets", {})
+    # Below the title's lines (13 pt, a fiftieth of the page each) and the map's own title: a
+    # fourth line (the missed-target range) ran into the map's.
+    title_lines = 4 if miss else 3
+    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 0.8, 3.2] if long_table else [1.25, 1.0, 2.3],
+                          width_ratios=[1.0, 1.3], hspace=0.3,
+                          wspace=0.25,
+                          top=0.985 - TITLE_LINE_FRACTION * title_lines - 0.03, bottom=0.02, left=0.09, right=0.91)
     rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {_hms(miss['p5_s'])} " \
           f"to {_hms(miss['p95_s'])} (5-95 %)" if miss else ""
     wind = weather_spec.get("wind_speed_mps", 0)
@@ -161,17 +168,18 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
              mean_power_line(plan, trace), f"energy left at the line {plan['energy_end'].iloc[-1]:.2f}"]
     lines += plan_check_lines(summary, has_headings(course))
     if head_unit_files:  # the FIT workout and course written beside the plan (ttpace export)
-        lines += ["on the head unit:"] + [f"  {Path(f).name}" for f in head_unit_files]
+        lines.append("on the head unit: " + ", ".join(Path(f).name for f in head_unit_files))
     if miss:
         a, b = miss["stretch_m"]
         ends, splits = np.r_[plan["start_m"].iloc[0], plan["end_m"]], np.r_[0.0, plan["split_time_s"]]
         planned_s = float(np.interp(b, ends, splits) - np.interp(a, ends, splits))  # the stretch ends at segment ends
         lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {_hms(planned_s)} "
                      f"({_hms(miss['stretch_median_s'])} missing targets)")
-    # Lines wrapped to the half page at 10 pt (a monospace letter 0.6 of it: 42 letters in 3.5 in).
+    # Lines wrapped to the room beside the map at 9 pt (a monospace letter 0.6 of it: 52
+    # letters in 3.9 in).
     wrapped = [textwrap.fill(line, INFO_LINE_LETTERS, subsequent_indent="  ") for line in lines]
-    info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=10, family="monospace")
-    _fit_text_to_page(fig, info)
+    info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=9, family="monospace")
+    _fit_text_to_box(fig, info, ax_info)
     ax_prof = fig.add_subplot(gs[1, :])
     km = course["distance_m"] / 1000
     ax_prof.fill_between(km, course["elevation_m"], course["elevation_m"].min() - 5, color="0.85")
@@ -251,17 +259,19 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
     _fit_table_text(fig, table)
 
 
-def _fit_text_to_page(fig, text, margin_in=0.1):
-    """Shrink ``text``'s font until it ends within the page (the page is A4, not its drawn
-    extent: a line "hardest effort: 52:51 at 96 % of your best 52:51 (442 W)" ran past it)."""
+def _fit_text_to_box(fig, text, ax, margin_in=0.1):
+    """Shrink ``text``'s font until it ends within the page's right edge and above the foot of
+    ``ax`` (the page is A4, not its drawn extent: a line "hardest effort: 52:51 at 96 % of your
+    best 52:51 (442 W)" ran past the page, and ten lines of notes into the profile's title)."""
     renderer = fig.canvas.get_renderer()
     right = fig.get_figwidth() * fig.dpi - margin_in * fig.dpi
+    bottom = ax.get_window_extent(renderer).y0
     for _ in range(5):
-        x1 = text.get_window_extent(renderer).x1
-        if x1 <= right:
+        box = text.get_window_extent(renderer)
+        over = max((box.x1 - box.x0) / max(right - box.x0, 1.0), (box.y1 - box.y0) / max(box.y1 - bottom, 1.0))
+        if over <= 1.0:
             return
-        x0 = text.get_window_extent(renderer).x0
-        text.set_fontsize(text.get_fontsize() * (right - x0) / (x1 - x0) * 0.98)
+        text.set_fontsize(text.get_fontsize() / over * 0.98)
 
 
 def _fit_table_text(fig, table):
