@@ -453,6 +453,32 @@ def test_a_curve_without_maximal_short_efforts_is_warned_of(tmp_path, capsys):
     assert "W' of 3.0 kJ is under 5 kJ" in captured.err and "no rider card" in captured.err
 
 
+def test_a_curve_above_the_riders_long_bests_is_warned_of(tmp_path, capsys):
+    """A coach's rider fitted from two training rides had a curve 8.9 % above his own best 30
+    min, and nothing said so until a plan asked it. An exact Omni-PD curve fits back without a
+    word; the same curve with its points from 30 min on 12 % low (rides not all out that long)
+    leaves the fit, which follows the eleven shorter points, well above them: said, at the worst
+    of them from 10 to 60 min, with its numbers. Its 90-min point alone lowered the same is no
+    measure (past an hour)."""
+    t = DURATIONS
+    exact = pm.omni_pd_power(t, 400.0, 20000.0, 1500.0, 40.0)
+    assert cli(["fit", str(curve_csv(tmp_path / "a.mmp.csv", t, exact)), "-o", str(tmp_path / "a.json")]) == 0
+    assert "curve is" not in capsys.readouterr().err
+    low = np.where(t >= 1800, exact * 0.88, exact)
+    assert cli(["fit", str(curve_csv(tmp_path / "b.mmp.csv", t, low)), "-o", str(tmp_path / "b.json")]) == 0
+    captured = capsys.readouterr()
+    fit = json.loads(captured.out)
+    curve = pm.omni_pd_power(t, fit["cp_w"], fit["w_prime_j"], fit["pmax_w"], fit["a_w"])
+    worst = int(np.argmax(np.where((t >= 600) & (t <= 3600), curve / low, 0)))
+    assert t[worst] in (1800, 2400, 3600) and curve[worst] / low[worst] - 1 > R.CURVE_ABOVE_POINT_FRACTION
+    minutes = t[worst] // 60
+    assert (f"b.mmp.csv: the fitted curve is {(curve[worst] / low[worst] - 1) * 100:.1f} % above the best "
+            f"{minutes}:00 on record ({curve[worst]:.0f} W against {low[worst]:.0f} W)") in captured.err
+    late = np.where(t == 5400, exact * 0.88, exact)
+    assert cli(["fit", str(curve_csv(tmp_path / "c.mmp.csv", t, late)), "-o", str(tmp_path / "c.json")]) == 0
+    assert "curve is" not in capsys.readouterr().err
+
+
 def test_racing_a_fitted_rider_does_not_import_the_fitting_library(tmp_path):
     """lmfit (and the scipy.stats it imports) is the fit's alone: imported with the rider
     module it cost 0.9 s at the start of every pipeline job that reads a fitted rider (an

@@ -43,6 +43,14 @@ OMNI_BOUNDS = {"cp_w": (1.0, 3000.0), "w_prime_j": (1.0, 2e5), "pmax_w": (1.0, 5
 SMALL_W_PRIME_J = 5000.0
 #: A fitted parameter whose standard error exceeds this fraction of its value is flagged.
 POORLY_DETERMINED_REL_STDERR = 0.25
+#: The fitted curve may lie above a point of CURVE_ABOVE_POINT_FROM_S or longer by this
+#: fraction before it is said [-]: beyond it the fit follows the shorter efforts and plans of
+#: that length ask more than the rides show (a coach's rider from two training rides: 8.9 %
+#: above his best 30 min; the shipped riders at most 3.9 %, van der Poel's 18:34).
+CURVE_ABOVE_POINT_FRACTION = 0.05
+#: Points that check looks at [s]: the durations time trials are paced over, 10 to 60 min
+#: (a 2-h ride's best 2 h is seldom all out: the curve above it says little).
+CURVE_ABOVE_POINT_FROM_S, CURVE_ABOVE_POINT_TO_S = 600.0, 3600.0
 
 
 @dataclass
@@ -324,7 +332,24 @@ def fit_rider(mmp_path, card_path=None) -> dict:
                     "are not all-out efforts gives this, and plans will then allow almost nothing above CP; add "
                     "rides with sprints and hard minutes, or fix w_prime_j in %s (fit.fixed)", mmp_path,
                     result["w_prime_j"] / 1000, SMALL_W_PRIME_J / 1000, card.path if card else "a rider card")
+    _warn_curve_above_points(result, mmp_path, card)
     return result
+
+
+def _warn_curve_above_points(fit: dict, mmp_path, card):
+    """Say where the fitted curve lies above a best on record of 10 to 60 min by more than
+    :data:`CURVE_ABOVE_POINT_FRACTION` (the worst such point)."""
+    t = np.asarray(fit["points"]["duration_s"], float)
+    p = np.asarray(fit["points"]["power_w"], float)
+    curve = pm.omni_pd_power(t, fit["cp_w"], fit["w_prime_j"], fit["pmax_w"], fit["a_w"])
+    above = np.where((t >= CURVE_ABOVE_POINT_FROM_S) & (t <= CURVE_ABOVE_POINT_TO_S), curve / p - 1.0, -np.inf)
+    i = int(np.argmax(above))
+    if above[i] > CURVE_ABOVE_POINT_FRACTION:
+        minutes, seconds = divmod(round(t[i]), 60)
+        log.warning("%s: the fitted curve is %.1f %% above the best %d:%02d on record (%.0f W against %.0f W): the "
+                    "fit follows the shorter efforts, so plans that long ask more than these rides show (each plan "
+                    "says so, against_record); add a long all-out effort, or fix cp_w in %s (fit.fixed)", mmp_path,
+                    above[i] * 100, minutes, seconds, curve[i], p[i], card.path if card else "a rider card")
 
 
 def warn_other_card(fitted: dict, fitted_path, card: RiderCard):
