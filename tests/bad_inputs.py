@@ -160,6 +160,30 @@ def _workout_of(d, g, **edits):
     return ["export", str(plan), "--course", str(g.course), "--format", "fit-workout", "-o", str(d / "out" / "w.fit")]
 
 
+def _coasting_edited(d, g, value, fmt="fit-workout"):
+    """The good plan with its trace's coasting_m of row 4 set to ``value`` (a string column when
+    ``value`` is a string): the workout and the page say "tuck" by it."""
+    import pandas as pd
+
+    plan = _edited_plan(d, g)
+    trace_path = plan.with_suffix(".trace.parquet")
+    trace = pd.read_parquet(trace_path)
+    column = trace["coasting_m"].astype(object if isinstance(value, str) else float)
+    column.iloc[3] = value
+    trace.assign(coasting_m=column.astype(str) if isinstance(value, str) else column).to_parquet(trace_path)
+    return (["export", str(plan), "--course", str(g.course), "--format", fmt, "-o", str(d / "out" / "w.fit")],
+            "calm.trace.parquet: row 4, coasting_m: must be the road metres coasted in the cell")
+
+
+def _renumbered_segments(d, g):
+    """The good course's segments with their ids moved by 100: the segments of another plan."""
+    import pandas as pd
+
+    out = d / "other.segments.csv"
+    pd.read_csv(g.segments).assign(segment_id=lambda t: t["segment_id"] + 100).to_csv(out, index=False)
+    return out
+
+
 def _export_fraction(d, g, fraction):
     return (["export", str(g.plan), "--course", str(g.course), "--format", "fit-workout", "-o",
              str(d / "out" / "plan.fit"), "--power-range-fraction", fraction], "--power-range-fraction")
@@ -428,6 +452,12 @@ CASES = {
     "export-power-range-nan": lambda d, g: _export_fraction(d, g, "nan"),
     "export-power-range-negative": lambda d, g: _export_fraction(d, g, "-1"),
     "export-power-range-5": lambda d, g: _export_fraction(d, g, "5"),
+    # A trace's coasting_m that is no number of metres within its cell: a traceback (text), or
+    # tucks lost (NaN, negative) or made up (1e6 m in a 10 m cell) without a word.
+    "export-trace-coasting-text": lambda d, g: _coasting_edited(d, g, "lots"),
+    "export-trace-coasting-nan": lambda d, g: _coasting_edited(d, g, float("nan")),
+    "export-trace-coasting-negative": lambda d, g: _coasting_edited(d, g, -5.0),
+    "export-trace-coasting-past-its-cell": lambda d, g: _coasting_edited(d, g, 1e6, "fit-course"),
     # ---- ttpace aero's own options (checked before the ride is read)
     "aero-wind-inf": lambda d, g: (["aero", str(g.gpx), "--rider-card", str(g.card), "--wind-speed-mps", "inf"],
                                    "--wind-speed-mps"),
@@ -635,6 +665,11 @@ CASES = {
     "study-output-is-its-summary": lambda d, g: (
         [str(d / "m.json") if a.endswith(".parquet") else a for a in _study(d, g, "missed-targets")],
         "m.json: is the study's table"),
+    # The segments file of another plan (its ids renumbered): rows were dropped, then the page
+    # failed with "a trace of another plan".
+    "race-plan-segments-of-another-plan": lambda d, g: (
+        ["race-plan", "--course", str(g.course), "--plan", str(g.plan), "--segments", str(_renumbered_segments(d, g)),
+         "-o", str(d / "out" / "page")], "other.segments.csv: segment_id: "),
     "study-plan-for-another-course": lambda d, g: (
         _study(d, g, "wind-grid")[:3] + [str(_odd_course(d)[0])] + _study(d, g, "wind-grid")[4:],
         f"{g.plan}: column end_m: the plan ends at"),

@@ -14,7 +14,7 @@ import pytest
 
 from ttpace import course as C
 from ttpace.cli import main as cli
-from ttpace.export import COURSE_START, MIN_STEP_M, POWER_RANGE_FRACTION, plan_steps
+from ttpace.export import COURSE_START, MIN_STEP_M, POWER_RANGE_FRACTION, merge_equal_steps, plan_steps
 
 REPO_TRACK = "data/tracks/demo-park-loop.gpx"
 CP_W = 420.0
@@ -136,8 +136,9 @@ def test_steps_leave_the_power_where_the_plan_coasts():
     (the power reads 20 % low, past the ±3 % range), coasts 710-800 m (a pedalled 10 m between
     is no step), coasts 2 % of each cell of 850-900 m (within the range: pedalled) and 20 m at
     900-920 m (shorter than a step: pedalled); segments 2 and 3 share a tuck from 1,800 to
-    2,100 m (one step); segment 4 empties at 3,200 m and coasts 3,500-3,700 m, where an empty
-    rider is to hold the exhausted power below the top speed."""
+    2,100 m (a step in each, one for the head unit: merge_equal_steps); segment 4 empties at
+    3,200 m and coasts 3,500-3,700 m, where an empty rider is to hold the exhausted power below
+    the top speed."""
     def coasted(a, b):
         if 600 <= a < 700 or 850 <= a < 900:
             return (0.2 if a < 700 else 0.02) * (b - a)
@@ -151,11 +152,14 @@ def test_steps_leave_the_power_where_the_plan_coasts():
     assert steps[["segment_id", "start_m", "end_m", "power_w", "coast", "pedalling_w"]].values.tolist() == [
         [1, 0.0, 300.0, 400.0, False, 400.0], [1, 300.0, 800.0, 0.0, True, 400.0],
         [1, 800.0, 1000.0, 400.0, False, 400.0],
-        [2, 1000.0, 1800.0, 380.0, False, 380.0], [2, 1800.0, 2100.0, 0.0, True, 380.0],
-        [3, 2100.0, 2600.0, 360.0, False, 360.0], [3, 2600.0, 3000.0, 330.0, False, 330.0],
+        [2, 1000.0, 1800.0, 380.0, False, 380.0], [2, 1800.0, 2000.0, 0.0, True, 380.0],
+        [3, 2000.0, 2100.0, 0.0, True, 360.0], [3, 2100.0, 2600.0, 360.0, False, 360.0],
+        [3, 2600.0, 3000.0, 330.0, False, 330.0],
         [4, 3000.0, 3200.0, 450.0, False, 450.0], [4, 3200.0, 3500.0, 330.0, False, 330.0],
         [4, 3500.0, 3700.0, 0.0, True, 330.0], [4, 3700.0, 4000.0, 330.0, False, 330.0]]
     assert steps["name"].tolist()[:3] == ["S1 400 W", "S1 tuck", "S1 400 W"]
+    assert merge_equal_steps(steps)[["name", "start_m", "end_m"]].values.tolist()[3:5] == [
+        ["S2 380 W", 1000.0, 1800.0], ["S2-3 tuck", 1800.0, 2100.0]]
     # Without the trace (or a trace without coasting_m) the steps are as before: one a segment,
     # split where the energy runs out.
     no_coasting = plan_steps(plan, 330.0, coasting_trace(coasted, 4000.0).drop(columns="coasting_m"))
@@ -163,12 +167,46 @@ def test_steps_leave_the_power_where_the_plan_coasts():
     assert len(no_coasting) == 6 and not no_coasting["coast"].any()
 
 
+def test_no_step_shorter_than_four_seconds_where_the_trace_gives_the_times():
+    """50 m in a tuck at 20 m/s lasts 2.5 s: Tokyo's "S14 tuck" of 70 m, a stub of 110 m and
+    the next segment made three alarms in 9 s. With the trace's times a part lasting under
+    MIN_STEP_S (4 s) joins its neighbour: a 70 m tuck at 20 m/s (3.5 s) is pedalled through, the
+    same tuck at 10 m/s (7 s) is a step."""
+    from ttpace.export import MIN_STEP_S
+
+    plan = pd.DataFrame({"segment_id": [1], "start_m": [0.0], "end_m": [1000.0], "power_w": [400.0],
+                         "empty_at_m": np.nan})
+    assert 70.0 / 20.0 < MIN_STEP_S <= 70.0 / 10.0
+    for speed_mps, steps_expected in ((20.0, 1), (10.0, 3)):
+        trace = coasting_trace(lambda a, b: (b - a) if 500 <= a < 570 else 0.0, 1000.0)
+        trace["time_s"] = trace["distance_m"] / speed_mps
+        steps = plan_steps(plan, 330.0, trace)
+        assert len(steps) == steps_expected, (speed_mps, steps)
+
+
+def test_a_trace_without_coasting_says_what_is_lost(plan_files, tmp_path, capsys):
+    """A plan that coasts 400 m (its CSV's coasting_m) with a trace of no coasting_m column: the
+    workout was made without its tucks and nothing said so."""
+    import shutil
+
+    folder = tmp_path / "plans" / "me" / "demo-park-loop"
+    shutil.copytree(plan_files["plan"].parent, folder)
+    plan_path = folder / plan_files["plan"].name
+    table = pd.read_csv(plan_path)
+    table["coasting_m"] = 0.0
+    table.loc[1, "coasting_m"] = 400.0
+    table.to_csv(plan_path, index=False)
+    capsys.readouterr()
+    assert cli(["export", str(plan_path), "--course", str(plan_files["course"]), "--format", "fit-workout",
+                "-o", str(tmp_path / "w.fit")]) == 0
+    assert "calm.trace.parquet: no coasting_m: the steps and the page are not split where the plan coasts (its " \
+           "coasting_m adds up to 400 m)" in capsys.readouterr().err
+
+
 def test_neighbours_of_one_target_are_one_step():
     """Tokyo's segments 5, 6 and 7 are all 484 W: three steps, two beeps asking for no change.
     Neighbours that read the same watts join ("S1-2 400 W": 399.6 and 400.4 W both read 400),
     not across a tuck, nor across a change of a watt."""
-    from ttpace.export import merge_equal_steps
-
     plan = pd.DataFrame({"segment_id": [1, 2, 3, 4, 5, 6], "start_m": np.arange(6) * 1000.0,
                          "end_m": np.arange(1, 7) * 1000.0, "power_w": [399.6, 400.4, 380.0, 380.4, 380.0, 381.0],
                          "empty_at_m": np.nan})

@@ -256,6 +256,7 @@ def test_race_plan_says_where_the_rider_tucks():
     (table,) = [t for ax in fig.axes for t in ax.tables]
     power_column = [table[r, 2].get_text().get_text() for r in (1, 2, 3)]
     assert power_column == ["400", "350, tuck 500 m", "300, 280 for the last 600 m, tuck 200 m"]
+
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
     # The profile shades the two tucks, from where to where, with a legend saying what it is.
@@ -263,6 +264,16 @@ def test_race_plan_says_where_the_rider_tucks():
              if p.get_alpha() == 0.2]
     assert [(round(b.x0, 6), round(b.x1, 6)) for b in spans] == [(1.2, 1.7), (2.6, 2.8)]
     assert "tuck: no pedalling" in said
+    plt.close(fig)
+    # A tuck over a whole segment and into both its neighbours (Tokyo's profile: a KeyError, and
+    # the segment left out of the workout): its row says so, and each neighbour its own share.
+    tucked = (end > 700) & (end <= 2300)
+    trace = trace.assign(coasting_m=np.where(tucked, 10.0, 0.0), power_w=np.where(tucked, 0.0, 350.0))
+    fig = race_plan_page(make_course(3000.0, lambda d: 100 - d / 100), plan, summary, None, "A", "c", "calm", {},
+                         trace=trace)
+    (table,) = [t for ax in fig.axes for t in ax.tables]
+    assert [table[r, 2].get_text().get_text() for r in (1, 2, 3)] == ["400, tuck 300 m", "tuck (else 350)",
+                                                                       "300, 280 for the last 600 m, tuck 300 m"]
     plt.close(fig)
 
 
@@ -313,6 +324,11 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
         box, text = cell.get_window_extent(renderer), cell.get_text().get_window_extent(renderer)
         assert text.x0 >= box.x0 and text.x1 <= box.x1, (cell.get_text().get_text(), text.width, box.width)
     assert min(t[r, 0].get_text().get_fontsize() for t in tables for r in range(1, segments // len(tables))) >= 8.0
+    # One size a column: a long text shrinks its column, not itself alone (4.4 pt beside 12 pt).
+    for t in tables:
+        for c in range(4):
+            sizes = {round(cell.get_text().get_fontsize(), 6) for (r, cc), cell in t.get_celld().items() if cc == c}
+            assert len(sizes) == 1, (c, sizes)
     page = fig.bbox
     for artist in fig.findobj(plt.Text):
         if artist.get_visible() and artist.get_text().strip():
@@ -352,4 +368,26 @@ def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
                          "c", "calm", {}, trace=trace)
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "climb 1.0-2.0 km: 1:20.0 (1:23.2 missing targets)" in said and "mean power 275 W" in said
+    plt.close(fig)
+
+
+def test_race_plan_of_too_many_segments_is_warned_of(caplog):
+    """150 segments made every row 3.4 pt, with no word."""
+    import logging
+
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    from test_simulate import make_course
+
+    from ttpace.report import TABLE_FONT_MIN_PT, race_plan_page
+
+    b = np.linspace(0.0, 75_000.0, 151)
+    plan = pd.DataFrame({"segment_id": np.arange(1, 151), "start_m": b[:-1], "end_m": b[1:], "power_w": 300.0,
+                         "split_time_s": np.linspace(20.0, 3000.0, 150), "energy_end": 0.5, "empty_at_m": np.nan})
+    with caplog.at_level(logging.WARNING):
+        fig = race_plan_page(make_course(75_000.0, lambda d: 100 + 0 * d), plan, {"finish_time_s": 3000.0}, None,
+                             "A", "c", "calm", {})
+    (table, _) = [t for ax in fig.axes for t in ax.tables]
+    assert table[1, 0].get_text().get_fontsize() < TABLE_FONT_MIN_PT
+    assert "150 segments make the table's rows" in caplog.text and "too small to read" in caplog.text
     plt.close(fig)

@@ -50,6 +50,9 @@ FIT_POWER_OFFSET_W = 1000
 #: Shortest step a workout splits off [m]: some 4 s at race speed, about the 3 s average a
 #: head unit compares with the target; a shorter one cannot be ridden to.
 MIN_STEP_M = 50.0
+#: Shortest step [s], where the plan's trace gives the times: 50 m in a tuck at 20 m/s is
+#: 2.5 s, and a tuck, a stub and the next segment made three alarms in 9 s (a helper's sweep).
+MIN_STEP_S = 4.0
 #: A cell of the plan's trace is coasted where the rider coasts over more than this fraction
 #: of it: the head unit's alarm sounds when the power falls below the target's low end, so a
 #: cell coasted over a fraction f of it reads (1 - f) of the target, beyond the ±3 % range
@@ -98,7 +101,7 @@ def coasting_cells(trace: pd.DataFrame | None, start_m: float):
     """(cell start, cell end, coasted) of the plan's trace [m, m, bool]; None without a trace
     or its ``coasting_m``. A cell counts as coasted where the rider coasts over more than
     :data:`COASTED_CELL_FRACTION` of it."""
-    if trace is None or "coasting_m" not in trace:
+    if trace is None or not {"distance_m", "coasting_m"} <= set(trace.columns):
         return None
     end = trace["distance_m"].to_numpy(float)
     start = np.concatenate([[start_m], end[:-1]])
@@ -139,14 +142,26 @@ def _segment_pieces(r, cells, empty_m):
     return pieces
 
 
-def _merge_short(pieces):
-    """Pieces shorter than :data:`MIN_STEP_M` joined to their longer neighbour (its kind),
-    the shortest first, then neighbours of one kind joined."""
+def _seconds_between(plan, trace):
+    """``f(a_m, b_m)``: the plan's time from a to b [s], from its trace; None without one."""
+    if trace is None or not {"distance_m", "time_s"} <= set(trace.columns):
+        return None
+    d = np.concatenate([[float(plan["start_m"].iloc[0])], trace["distance_m"].to_numpy(float)])
+    t = np.concatenate([[0.0], trace["time_s"].to_numpy(float)])
+    return lambda a, b: float(np.interp(b, d, t) - np.interp(a, d, t))
+
+
+def _merge_short(pieces, seconds=None):
+    """Pieces shorter than :data:`MIN_STEP_M` (or, with ``seconds(a, b)``, lasting less than
+    :data:`MIN_STEP_S`) joined to their longer neighbour (its kind), the shortest first, then
+    neighbours of one kind joined."""
     pieces = [list(p) for p in pieces]
     while len(pieces) > 1:
         lengths = [b - a for a, b, _ in pieces]
-        i = int(np.argmin(lengths))
-        if lengths[i] >= MIN_STEP_M:
+        short = [(b - a) / MIN_STEP_M if seconds is None else min((b - a) / MIN_STEP_M, seconds(a, b) / MIN_STEP_S)
+                 for a, b, _ in pieces]
+        i = int(np.argmin(short))
+        if short[i] >= 1.0:
             break
         left = lengths[i - 1] if i > 0 else -1.0
         right = lengths[i + 1] if i + 1 < len(pieces) else -1.0
@@ -178,21 +193,21 @@ def plan_steps(plan: pd.DataFrame, exhausted_power_w=None, trace: pd.DataFrame |
       0), since a target there would sound the head unit's alarm for the whole descent (on
       Tokyo 874 m of a 1,820 m segment planned at 422 W are ridden at 0 W).
 
-    A part shorter than :data:`MIN_STEP_M` is no step (a plan emptied 1.3 m before the line
-    made one): it joins its longer neighbour in the segment, the shortest part first. A tuck
-    that goes on into the next segment stays one step (named after the first).
+    A part shorter than :data:`MIN_STEP_M`, or with the trace lasting less than
+    :data:`MIN_STEP_S`, is no step (a plan emptied 1.3 m before the line made one; a tuck of
+    70 m at 20 m/s lasts 3.5 s): it joins its longer neighbour in the segment, the shortest
+    part first. Every segment keeps at least one step (:func:`merge_equal_steps` joins steps
+    across segments for the head unit).
     """
     cells = coasting_cells(trace, float(plan["start_m"].iloc[0])) if len(plan) else None
+    seconds = _seconds_between(plan, trace)
     rows = []
     for r in plan.itertuples():
         empty = getattr(r, "empty_at_m", np.nan)
         empty_m = float(empty) if exhausted_power_w and np.isfinite(empty) else None
-        for a, b, kind in _merge_short(_segment_pieces(r, cells, empty_m)):
+        for a, b, kind in _merge_short(_segment_pieces(r, cells, empty_m), seconds):
             empty_from_here = kind == "empty" or (kind == "coast" and empty_m is not None and a >= empty_m)
             pedalling_w = float(exhausted_power_w) if empty_from_here else r.power_w
-            if kind == "coast" and rows and rows[-1][4] and rows[-1][2] == a:
-                rows[-1] = rows[-1][:2] + (b,) + rows[-1][3:]  # a tuck on into the next segment: no new step
-                continue
             rows.append((r.segment_id, a, b, 0.0 if kind == "coast" else pedalling_w, kind == "coast", pedalling_w))
     steps = pd.DataFrame(rows, columns=["segment_id", "start_m", "end_m", "power_w", "coast", "pedalling_w"])
     steps["name"] = [step_name(i, p, c) for i, p, c in zip(steps["segment_id"], steps["power_w"], steps["coast"])]
@@ -200,21 +215,24 @@ def plan_steps(plan: pd.DataFrame, exhausted_power_w=None, trace: pd.DataFrame |
 
 
 def merge_equal_steps(steps: pd.DataFrame) -> pd.DataFrame:
-    """:func:`plan_steps` with neighbours of one target joined, named after both ends
-    ("S5-7 484 W"): a new step of the same watts is a beep that asks for no change (Tokyo's
-    segments 5, 6 and 7 are all 484 W)."""
+    """:func:`plan_steps` for the head unit: neighbours that ask the same joined, named after
+    both ends ("S5-7 484 W", "S3-4 tuck"): a new step of the same watts is a beep that asks
+    for no change (Tokyo's segments 5, 6 and 7 are all 484 W), and a tuck goes on over a
+    segment's end."""
     rows = []
     for r in steps.itertuples(index=False):
         last = rows[-1] if rows else None
-        if last is not None and not r.coast and not last["coast"] and round(r.power_w) == round(last["power_w"]) \
-                and last["end_m"] == r.start_m:
+        same = last is not None and last["end_m"] == r.start_m and bool(r.coast) == bool(last["coast"]) and \
+            (r.coast or round(r.power_w) == round(last["power_w"]))
+        if same:
             last["end_m"], last["last_segment_id"] = r.end_m, r.segment_id
         else:
             rows.append({**r._asdict(), "last_segment_id": r.segment_id})
     out = pd.DataFrame(rows, columns=[*steps.columns, "last_segment_id"])
     joined = out["last_segment_id"] != out["segment_id"]
-    out.loc[joined, "name"] = [f"S{int(a)}-{int(b)} {p:.0f} W" for a, b, p in
-                               zip(out["segment_id"][joined], out["last_segment_id"][joined], out["power_w"][joined])]
+    out.loc[joined, "name"] = [f"S{int(a)}-{int(b)} " + ("tuck" if c else f"{p:.0f} W") for a, b, p, c in
+                               zip(out["segment_id"][joined], out["last_segment_id"][joined], out["power_w"][joined],
+                                   out["coast"][joined])]
     return out.drop(columns="last_segment_id")
 
 

@@ -17,6 +17,7 @@ boundary between grid points is raced at the nearest grid point.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import asdict
 from pathlib import Path
@@ -28,6 +29,8 @@ from . import physics as ph
 from .config import Config, OptimizerConfig
 from .errors import InputError
 from .provenance import finite_or_none, input_record, json_safe
+
+log = logging.getLogger(__name__)
 
 #: The columns of a plan CSV, in order, as :func:`write_plan` writes them.
 PLAN_COLUMNS = ["segment_id", "start_m", "end_m", "power_w", "split_time_s", "energy_end", "empty_at_m",
@@ -436,6 +439,23 @@ def plan_trace_for(plan_path, plan: pd.DataFrame) -> pd.DataFrame | None:
     if abs(t[-1] - finish_s) > 1e-3 or abs(d[-1] - end_m) > 0.01:
         raise InputError(trace_path, "", f"a trace of another plan: it ends at {d[-1]:.2f} m in {t[-1]:.3f} s, "
                          f"the plan {Path(plan_path).name} at {end_m:.2f} m in {finish_s:.3f} s")
+    if "coasting_m" in trace:  # where the workout and the page say "tuck": road metres of each cell
+        coast = pd.to_numeric(trace["coasting_m"], errors="coerce").to_numpy(float)
+        cell_m = np.diff(np.concatenate([[float(plan["start_m"].iloc[0])], d]))
+        # Road metres: a cell of 10 m on the map is 10.03 m of road at 7 %, at most sqrt(2) of
+        # it at a 45° grade (no road is that steep).
+        road_m = cell_m * math.sqrt(2.0)
+        bad = ~np.isfinite(coast) | (coast < 0) | (coast > road_m)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(trace_path, f"row {i + 1}, coasting_m", f"must be the road metres coasted in the cell, "
+                             f"from 0 to {road_m[i]:.2f} m for its {cell_m[i]:.2f} m, got "
+                             f"{shown(trace['coasting_m'].iloc[i])}")
+        trace = trace.assign(coasting_m=coast)
+    elif (pd.to_numeric(plan.get("coasting_m", pd.Series(dtype=float)), errors="coerce") > 0).any():
+        log.warning("%s: no coasting_m: the steps and the page are not split where the plan coasts (its "
+                    "coasting_m adds up to %.0f m)", trace_path,
+                    pd.to_numeric(plan["coasting_m"], errors="coerce").sum())
     return trace
 
 

@@ -13,6 +13,9 @@ import numpy as np  # noqa: E402
 
 from .errors import atomic_output, output_path  # noqa: E402
 
+#: Resolution every figure is saved at [dots per inch].
+SAVE_DPI = 150
+
 
 def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None, tight=True):
     """Write ``stem.png`` and ``stem.svg`` (or other formats) atomically, cut to what is
@@ -38,7 +41,7 @@ def save(fig, stem, formats=("png", "svg"), metadata: dict | None = None, tight=
         else:
             md = None
         with atomic_output(output_path(stem, f".{fmt}")) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=150, bbox_inches="tight" if tight else None, metadata=md)
+            fig.savefig(tmp, format=fmt, dpi=SAVE_DPI, bbox_inches="tight" if tight else None, metadata=md)
     plt.close(fig)
 
 

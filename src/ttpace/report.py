@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import html
+import logging
 import os
+import re
 import textwrap
 from pathlib import Path
 
@@ -15,7 +17,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from .course import has_headings  # noqa: E402
+from .plots import SAVE_DPI as PAGE_DPI  # noqa: E402
 from .plots import _hms  # noqa: E402
+
+log = logging.getLogger(__name__)
 
 #: Half the power axis of the race-plan page at least, as a fraction of the mean power [-].
 POWER_AXIS_MIN_HALF_SPAN = 0.10
@@ -29,6 +34,11 @@ ONE_COLUMN_MAX_ROWS = 32
 #: the font's size as a fraction of the row's height (a cell's text with its padding).
 TABLE_ROW_MAX_IN = 0.3
 TABLE_FONT_OF_ROW = 0.7
+#: Smallest row font [pt] read on the bike; a table of smaller rows is warned of.
+TABLE_FONT_MIN_PT = 6.0
+#: Top of the page's title and foot of its table, fractions of the page: a quarter inch and
+#: more of paper (0.18 in was tight for a printer's margin).
+PAGE_TOP, PAGE_BOTTOM = 0.975, 0.025
 #: Height of a line of the page's title, a fraction of the page (13 pt with its spacing).
 TITLE_LINE_FRACTION = 0.0195
 #: Letters of a line of the page's notes beside the map before it wraps.
@@ -118,7 +128,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     the mean power ridden; without it the page gives the targets' mean."""
     from .export import plan_steps
 
-    fig = plt.figure(figsize=A4_PORTRAIT_IN)
+    fig = plt.figure(figsize=A4_PORTRAIT_IN, dpi=PAGE_DPI)  # texts are fitted at the dpi they are saved at
     columns = 1 if len(plan) <= ONE_COLUMN_MAX_ROWS else 2
     rows_a_column = -(-len(plan) // columns)
     # A long table takes room from the map and the profile rather than shrinking its font.
@@ -131,7 +141,8 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 0.8, 3.2] if long_table else [1.25, 1.0, 2.3],
                           width_ratios=[1.0, 1.3], hspace=0.3,
                           wspace=0.25,
-                          top=0.985 - TITLE_LINE_FRACTION * title_lines - 0.03, bottom=0.02, left=0.09, right=0.91)
+                          top=PAGE_TOP - TITLE_LINE_FRACTION * title_lines - 0.03, bottom=PAGE_BOTTOM,
+                          left=0.09, right=0.91)
     rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {_hms(miss['p5_s'])} " \
           f"to {_hms(miss['p95_s'])} (5-95 %)" if miss else ""
     wind = weather_spec.get("wind_speed_mps", 0)
@@ -141,7 +152,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     planned_for = weather_text if not weather_name or weather_name == weather_text.split(",")[0] \
         else f"{weather_name} ({weather_text})"
     fig.suptitle(f"{rider_name} — {course_name}\nexpected {_hms(t_finish)}{rng}\n"
-                 f"planned for: {planned_for}", fontsize=13, fontweight="bold", y=0.985)
+                 f"planned for: {planned_for}", fontsize=13, fontweight="bold", y=PAGE_TOP)
     ax_map = fig.add_subplot(gs[0, 0])
     if np.isfinite(course["east_m"]).all():
         e, n = course["east_m"] / 1000, course["north_m"] / 1000
@@ -177,7 +188,9 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
                      f"({_hms(miss['stretch_median_s'])} missing targets)")
     # Lines wrapped to the room beside the map at 9 pt (a monospace letter 0.6 of it: 52
     # letters in 3.9 in).
-    wrapped = [textwrap.fill(line, INFO_LINE_LETTERS, subsequent_indent="  ") for line in lines]
+    # A number keeps its unit on its line ("above 73 / km/h" was wrapped between them).
+    joined = [re.sub(r"(\d) (?=km/h|km|m\b|s\b|W\b|%)", "\\1\u00a0", line) for line in lines]
+    wrapped = [textwrap.fill(line, INFO_LINE_LETTERS, subsequent_indent="  ") for line in joined]
     info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=9, family="monospace")
     _fit_text_to_box(fig, info, ax_info)
     ax_prof = fig.add_subplot(gs[1, :])
@@ -214,6 +227,8 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
 
     def power_text(r):
         steps = steps_of[r.segment_id]
+        if steps["coast"].all():  # a segment inside a descent: a tuck, its power only if slower
+            return f"tuck (else {steps['pedalling_w'].iloc[0]:.0f})"
         pedalling = steps.drop_duplicates("pedalling_w")  # the plan's power, then an empty rider's
         text = f"{pedalling['pedalling_w'].iloc[0]:.0f}"
         if len(pedalling) > 1:
@@ -235,20 +250,24 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     for c in range(columns):
         ax_tab = fig.add_subplot(table_gs[0, c])
         ax_tab.axis("off")
-        _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
-               [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
+        size = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
+                      [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
+    if size < TABLE_FONT_MIN_PT:
+        log.warning("race-plan: %d segments make the table's rows %.1f pt, too small to read on the bike: plan "
+                    "with fewer, longer segments (course.min_segment_length_m)", len(rows), size)
     return fig
 
 
 def _table(fig, ax, rows, rows_a_column, col_widths):
     """The plan's table in ``ax``, from its top, rows as tall as ``rows_a_column`` rows and
     the header fill the axes (at most :data:`TABLE_ROW_MAX_IN`), the font as large as the
-    row allows, then shrunk in a cell whose text does not fit it."""
+    row allows, then shrunk in a column whose texts do not all fit it. Returns the rows'
+    font size [pt]."""
     box = ax.get_position()
     height_in = box.height * fig.get_figheight()
     row_in = min(TABLE_ROW_MAX_IN, height_in / (rows_a_column + 1))
     frac = row_in * (len(rows) + 1) / height_in
-    table = ax.table(cellText=rows, colLabels=["seg", "km", "W", "split at end"], cellLoc="center",
+    table = ax.table(cellText=rows, colLabels=["seg", "km", "W", "split"], cellLoc="center",
                      colWidths=col_widths, bbox=[0.0, 1.0 - frac, 1.0, frac])
     table.auto_set_font_size(False)
     size = min(13.0, TABLE_FONT_OF_ROW * row_in * 72)
@@ -257,9 +276,10 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
         if r == 0:
             cell.set_text_props(fontweight="bold")
     _fit_table_text(fig, table)
+    return size
 
 
-def _fit_text_to_box(fig, text, ax, margin_in=0.1):
+def _fit_text_to_box(fig, text, ax, margin_in=0.25):
     """Shrink ``text``'s font until it ends within the page's right edge and above the foot of
     ``ax`` (the page is A4, not its drawn extent: a line "hardest effort: 52:51 at 96 % of your
     best 52:51 (442 W)" ran past the page, and ten lines of notes into the profile's title)."""
@@ -275,20 +295,24 @@ def _fit_text_to_box(fig, text, ax, margin_in=0.1):
 
 
 def _fit_table_text(fig, table):
-    """Shrink each cell's font until its text fits the cell with the cell's padding (a power
-    "647, 422 for the last 430 m" ran out of its column and was cut); the other cells keep
-    the row's size. Text width scales with the font size but for the renderer's rounding of
-    small glyphs: measured again after each shrink, a few rounds."""
+    """Shrink each column's font until its widest text fits its cells with their padding (a
+    power "647, 422 for the last 430 m" ran out of its column and was cut); one size a column,
+    so that a long text does not stand at 4 pt beside its column's 12 pt. Text width scales
+    with the font size but for the renderer's rounding of small glyphs: measured again after
+    each shrink, a few rounds."""
     fig.canvas.draw()  # places the cells
     renderer = fig.canvas.get_renderer()
-    for cell in table.get_celld().values():
-        room = cell.get_window_extent(renderer).width * (1 - 2 * cell.PAD)
-        text = cell.get_text()
+    columns = {}
+    for (_, c), cell in table.get_celld().items():
+        columns.setdefault(c, []).append(cell)
+    for cells in columns.values():
         for _ in range(5):
-            over = text.get_window_extent(renderer).width / room
+            over = max(cell.get_text().get_window_extent(renderer).width
+                       / (cell.get_window_extent(renderer).width * (1 - 2 * cell.PAD)) for cell in cells)
             if over <= 1.0:
                 break
-            text.set_fontsize(text.get_fontsize() / over * 0.98)
+            for cell in cells:
+                cell.get_text().set_fontsize(cell.get_text().get_fontsize() / over * 0.98)
 
 
 # --------------------------------------------------------------------- index
@@ -357,7 +381,11 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     check_plan_on_course(plan, plan_path, course, course_path)
     if segments_path:
         segs = read_segments(segments_path, course)
-        plan = plan.merge(segs[["segment_id", "elevation_start_m", "elevation_end_m"]], on="segment_id")
+        merged = plan.merge(segs[["segment_id", "elevation_start_m", "elevation_end_m"]], on="segment_id")
+        if len(merged) != len(plan):  # renumbered segments dropped rows, then failed as "a trace of another plan"
+            raise InputError(segments_path, "segment_id", f"{len(plan) - len(merged)} of the plan's {len(plan)} "
+                             f"segment ids are not in this segments file: the segments of another plan")
+        plan = merged
     study = None
     if study_path:
         try:
@@ -384,8 +412,12 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     weather_name = weather_name or Path(plan_path).stem
     p = summary["params"]
     spec = {"wind_speed_mps": p["wind_speed_mps"], "wind_from_deg": p["wind_from_deg"], "rain": p["rain"]}
+    trace = plan_trace_for(plan_path, plan)
+    if trace is None and summary.get("coasting_m"):
+        log.warning("%s: no trace beside the plan (%s): the table does not say where the plan coasts (%.0f m in "
+                    "all)", plan_path, Path(plan_path).with_suffix(".trace.parquet").name, summary["coasting_m"])
     return race_plan_page(course, pd.DataFrame(plan), summary, study, name, course_name, weather_name, spec,
-                          head_unit_files(plan_path), plan_trace_for(plan_path, plan))
+                          head_unit_files(plan_path), trace)
 
 
 def plan_traces(plan_paths, course, course_path):
