@@ -328,7 +328,7 @@ def test_snakemake_dry_run_names_riders_and_courses_that_cannot_run(tmp_path):
 
     proc = dry_run()
     assert proc.returncode == 0, proc.stderr
-    assert f"{riders / 'orphan.yaml'}: left out of the run: no orphan.mmp.csv beside it" in proc.stderr
+    assert f"ttpace: WARNING: {riders / 'orphan.yaml'}: left out of the run: no orphan.mmp.csv beside it" in proc.stderr
     for f in ("yaml", "mmp.csv"):
         shutil.copy(riders / f"ganna.{f}", riders / f"max walscheid.{f}")
     proc = dry_run()
@@ -398,7 +398,7 @@ def test_snakemake_dry_run_checks_the_race_days_against_the_results(tmp_path, sh
         "predicts Annemiek van Vleuten (rider_name): set rider: to that rider's card"], proc.stderr
     proc, said = dry_run(shipped.replace("course: tokyo2020-women-itt", "course: tokyo2020-woman-itt"))
     assert proc.returncode == 0 and said == [
-        f"ttpace: warning: {days}: tokyo2020-women-itt: left out of the validation: course 'tokyo2020-woman-itt' is "
+        f"ttpace: WARNING: {days}: tokyo2020-women-itt: left out of the validation: course 'tokyo2020-woman-itt' is "
         f"not a course of data/tracks, {shared_data / 'courses'}"], proc.stderr
 
 

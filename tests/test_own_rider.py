@@ -1,6 +1,7 @@
 """The README's "Your own rider" walk-through, run as written on the real rides."""
 
 import json
+import re
 import shlex
 import shutil
 from pathlib import Path
@@ -68,14 +69,17 @@ def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsy
     assert summary["finish_time_s"] > 0 and np.isfinite(plan["split_time_s"]).all()
     with fitdecode.FitReader("results/plans/me/demo-park-loop/calm.workout.fit") as reader:
         steps = [f for f in reader if f.frame_type == fitdecode.FIT_FRAME_DATA and f.name == "workout_step"]
-    empties = int(np.isfinite(plan["empty_at_m"]).sum()) if "empty_at_m" in plan else 0
-    assert len(steps) == len(plan) + empties
+    # The park loop neither empties nor coasts, so the head unit gets one step a run of
+    # segments of the same whole watts (neighbours that ask no change are joined).
+    assert not np.isfinite(plan["empty_at_m"]).any() and (plan["coasting_m"] == 0).all()
+    watts = plan["power_w"].round().to_numpy()
+    assert len(steps) == 1 + int((watts[1:] != watts[:-1]).sum())
     total = sum(s.get_value("duration_distance") for s in steps)
     assert total == pytest.approx(plan["end_m"].iloc[-1], abs=0.01 * len(steps))  # cm rounding a step
     with fitdecode.FitReader("results/plans/me/demo-park-loop/calm.course.fit") as reader:
         names = [f.get_value("name") for f in reader
                  if f.frame_type == fitdecode.FIT_FRAME_DATA and f.name == "course_point"]
-    assert names[0] == f"S1 {plan['power_w'].iloc[0]:.0f} W" and len(names) == len(steps)
+    assert re.fullmatch(rf"S1(-\d+)? {plan['power_w'].iloc[0]:.0f} W", names[0]) and len(names) == len(steps)
     # The page, named from the card the plan recorded (no --rider-card given to race-plan).
     assert (tmp_path / "results" / "me-race-plan.png").stat().st_size > 0
     assert (tmp_path / "results" / "me-race-plan.pdf").read_bytes().startswith(b"%PDF")

@@ -15,6 +15,12 @@ from ttpace.plans import check_config
 from ttpace.rider import discover_riders, read_card, read_mmp
 from ttpace.validation import check_entry_rider, read_race_days
 
+# What the package warns of while the workflow is read (a card left out) in the command
+# line's form: without a handler Python printed the bare message.
+_ttpace_handler = logging.StreamHandler(sys.stderr)
+_ttpace_handler.setFormatter(logging.Formatter("ttpace: %(levelname)s: %(message)s"))
+logging.getLogger("ttpace").addHandler(_ttpace_handler)
+
 # The config is checked once, here, against the typed configuration (the schema in
 # workflow/schemas is generated from it), model overrides included: a bad key or
 # value stops `snakemake -n` with one line instead of failing in every job.
@@ -184,7 +190,7 @@ for _day in _race_days.values():
     ]
     if _nowhere and os.path.isfile(RACE_RESULTS):
         print(
-            f"ttpace: warning: {_race_days_path}: {_day.entry}: left out of the"
+            f"ttpace: WARNING: {_race_days_path}: {_day.entry}: left out of the"
             f" validation: {'; '.join(_nowhere)}",
             file=sys.stderr,
         )
