@@ -179,20 +179,25 @@ def test_real_rides(shared_data, tmp_path, capsys):
     assert "no power readings" in capsys.readouterr().err
 
 
+def _aero_of_600_to_2400_s(ride, tmp_path, capsys):
+    """``ttpace aero --json`` of a real ride's 600-2400 s (a stretch with stops) for a 75 kg
+    rider on an 8 kg bike: the fit and what was said on stderr."""
+    card = tmp_path / "card.yaml"
+    card.write_text("name: Unknown\nmass_kg: 75\nbike_mass_kg: 8\n")
+    assert cli(["aero", str(ride), "--rider-card", str(card), "--from-s", "600", "--to-s", "2400", "--json"]) == 0
+    captured = capsys.readouterr()
+    return json.loads(captured.out), captured.err
+
+
 def test_rolling_resistance_above_road_tyres_is_warned_of(ride_files, shared_data, tmp_path, capsys):
     """A real ride's stretch with stops (a head unit's 600-2400 s) fits C_rr 0.017, four road
     tyres' worth: the warning says why and what to do. The simulated ride (C_rr 0.004, no
     braking) fits without it."""
     assert cli(["aero", str(ride_files["ride"]), "--rider-card", str(ride_files["card"]), "--json"]) == 0
     assert "C_rr" not in capsys.readouterr().err
-    card = tmp_path / "card.yaml"
-    card.write_text("name: Unknown\nmass_kg: 75\nbike_mass_kg: 8\n")
-    ride = shared_data / "rides" / "4078723797.fit"
-    assert cli(["aero", str(ride), "--rider-card", str(card), "--from-s", "600", "--to-s", "2400", "--json"]) == 0
-    captured = capsys.readouterr()
-    crr = json.loads(captured.out)["crr"]
-    assert crr > aero.PLAUSIBLE_ROAD_CRR
-    assert f"C_rr {crr:.4f} is above 0.012" in captured.err and "steady riding" in captured.err
+    fit, err = _aero_of_600_to_2400_s(shared_data / "rides" / "4078723797.fit", tmp_path, capsys)
+    assert fit["crr"] > aero.PLAUSIBLE_ROAD_CRR
+    assert f"C_rr {fit['crr']:.4f} is above 0.012" in err and "steady riding" in err
 
 
 def test_a_fit_the_power_balance_does_not_explain_is_said(ride_files, shared_data, tmp_path, capsys):
@@ -202,14 +207,11 @@ def test_a_fit_the_power_balance_does_not_explain_is_said(ride_files, shared_dat
     assert cli(["aero", str(ride_files["ride"]), "--rider-card", str(ride_files["card"]), "--json"]) == 0
     captured = capsys.readouterr()
     assert json.loads(captured.out)["rmse_elevation_m"] < 1.0 and "rms" not in captured.err
-    card = tmp_path / "card.yaml"
-    card.write_text("name: Unknown\nmass_kg: 75\nbike_mass_kg: 8\n")
-    ride = shared_data / "rides" / "Edge810-Vector-2013-08-16-15-35-10.fit"
-    assert cli(["aero", str(ride), "--rider-card", str(card), "--from-s", "600", "--to-s", "2400", "--json"]) == 0
-    captured = capsys.readouterr()
-    rmse = json.loads(captured.out)["rmse_elevation_m"]
+    fit, err = _aero_of_600_to_2400_s(shared_data / "rides" / "Edge810-Vector-2013-08-16-15-35-10.fit", tmp_path,
+                                      capsys)
+    rmse = fit["rmse_elevation_m"]
     assert rmse > aero.POOR_FIT_RMSE_M
-    assert f"misses the recorded one by {rmse:.1f} m rms (over 5 m)" in captured.err and "do not copy" in captured.err
+    assert f"misses the recorded one by {rmse:.1f} m rms (over 5 m)" in err and "do not copy" in err
 
 
 def test_a_stretch_with_missing_ends_or_an_unmeasured_cda_is_said(ride_files, shared_data, tmp_path, capsys):

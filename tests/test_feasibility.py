@@ -229,3 +229,25 @@ def test_optimize_warns_when_the_plan_is_above_the_riders_record(tmp_path, capsy
     err = capsys.readouterr().err
     assert f"plan.csv: the plan asks {rec['plan_w']:.0f} W for 4:00, {rec['ratio'] * 100:.1f} % of the rider's " \
            "best on record for that long (450 W, " in err and "ganna.mmp.csv" in err
+    assert "the curve it keeps within is above the rider's own best there" in err
+
+
+def test_optimize_says_a_plan_of_the_papers_model_is_beyond_the_curve_too(tmp_path, capsys):
+    """The paper's model plans van der Poel's flat demo course at 103.5 % of his curve for 51:33
+    and at 103.9 % of his best 18:34: the warning does not blame the curve, which that plan does
+    not keep within."""
+    import json
+
+    from ttpace.cli import main as cli
+
+    course, plan, rider = tmp_path / "flat.parquet", tmp_path / "plan.csv", tmp_path / "vanderpoel.json"
+    cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)])
+    cli(["fit", str(REPO / "data/riders/vanderpoel.mmp.csv"), "-o", str(rider)])
+    capsys.readouterr()
+    assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card",
+                str(REPO / "data/riders/vanderpoel.yaml"), "--param", "fatigue=paper", "-o", str(plan)]) == 0
+    summary = json.loads(plan.with_suffix(".json").read_text())
+    assert summary["within_curve"] is False and summary["against_record"]["within"] is False
+    err = capsys.readouterr().err
+    assert "it is beyond the rider's fitted curve too (fatigue model paper)" in err
+    assert "the curve it keeps within" not in err

@@ -237,10 +237,12 @@ def _optimize(args):
     rec = summary.get("against_record")
     if rec and not rec["within"]:  # a coach takes the plan to the road: the terminal says it
         minutes, seconds = divmod(round(rec["duration_s"]), 60)
+        # A plan of the paper's model is beyond the curve as well: the curve is not to blame there.
+        why = "the curve it keeps within is above the rider's own best there" if summary.get("within_curve", True) \
+            else f"it is beyond the rider's fitted curve too (fatigue model {model.params.fatigue})"
         log.warning("%s: the plan asks %.0f W for %d:%02d, %.1f %% of the rider's best on record for that long "
-                    "(%.0f W, %s): the curve it keeps within is above the rider's own best there", args.output,
-                    rec["plan_w"], minutes, seconds, rec["ratio"] * 100, rec["recorded_w"],
-                    model.rider.get("input_file", args.rider))
+                    "(%.0f W, %s): %s", args.output, rec["plan_w"], minutes, seconds, rec["ratio"] * 100,
+                    rec["recorded_w"], model.rider.get("input_file", args.rider), why)
     t = summary["finish_time_s"]
     print(f"{summary['optimizer']}: " + (f"{t:.1f} s" if t is not None else "does not finish") +
           f" in {summary['wall_time_s']:.1f} s of optimisation")
