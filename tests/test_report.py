@@ -216,7 +216,7 @@ def test_race_plan_says_where_the_energy_runs_out_near_a_segments_end(tmp_path):
     plan = pd.read_csv(g.plan)
     summary = json.loads(g.plan.with_suffix(".json").read_text())
     held = summary.get("exhausted_power_w", summary.get("cp_w"))
-    for left_m, expected in ((200.0, f"{plan['power_w'].iloc[-1]:.0f}, {held:.0f} for the last 200 m"),
+    for left_m, expected in ((200.0, f"{plan['power_w'].iloc[-1]:.0f}, {held:.0f} last 200 m"),
                              (20.0, f"{plan['power_w'].iloc[-1]:.0f}")):
         plan["empty_at_m"] = np.nan
         plan.loc[plan.index[-1], "empty_at_m"] = plan["end_m"].iloc[-1] - left_m
@@ -255,7 +255,7 @@ def test_race_plan_says_where_the_rider_tucks():
                          trace=trace)
     (table,) = [t for ax in fig.axes for t in ax.tables]
     power_column = [table[r, 2].get_text().get_text() for r in (1, 2, 3)]
-    assert power_column == ["400", "350, tuck 500 m", "300, 280 for the last 600 m, tuck 200 m"]
+    assert power_column == ["400", "350, tuck 500 m", "300, 280 last 600 m, tuck 200 m"]
 
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
@@ -273,7 +273,7 @@ def test_race_plan_says_where_the_rider_tucks():
                          trace=trace)
     (table,) = [t for ax in fig.axes for t in ax.tables]
     assert [table[r, 2].get_text().get_text() for r in (1, 2, 3)] == ["400, tuck 300 m", "tuck (else 350)",
-                                                                       "300, 280 for the last 600 m, tuck 300 m"]
+                                                                       "300, 280 last 600 m, tuck 300 m"]
     plt.close(fig)
 
 
@@ -298,7 +298,7 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
     plan = pd.DataFrame({"segment_id": np.arange(1, segments + 1), "start_m": b[:-1], "end_m": b[1:],
                          "power_w": 1234.0, "split_time_s": np.linspace(3600.0, 36000.0, segments),
                          "energy_end": 0.0, "empty_at_m": b[:-1] + 100.0})  # "1234, 1000 from km 123.4"
-    plan.loc[plan.index[::2], "empty_at_m"] = b[1:][::2] - 999.0  # "1234, 1000 for the last 999 m"
+    plan.loc[plan.index[::2], "empty_at_m"] = b[1:][::2] - 999.0  # "1234, 1000 last 999 m"
     summary = {"finish_time_s": 36000.0, "exhausted_power_w": 1000.0,
                "hardest_effort": {"duration_s": 35999.0, "plan_w": 1234.0, "ratio": 0.99},
                "saved_vs_even_s": 123.4, "saved_vs_gradient_rule_s": 12.3}
@@ -336,7 +336,7 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
             assert page.x0 <= box.x0 and box.x1 <= page.x1 and page.y0 <= box.y0 and box.y1 <= page.y1, \
                 (artist.get_text(), box, page)
     said = [c.get_text().get_text() for c in cells]
-    assert sum("for the last 999 m" in t for t in said) == (segments + 1) // 2
+    assert sum("1000 last 999 m" in t for t in said) == (segments + 1) // 2
     assert sum(re.fullmatch(r"1234, 1000 from km \d+\.\d", t) is not None for t in said) == segments // 2
     plots.save(fig, tmp_path / "page", formats=("pdf",), tight=False)
     box = re.search(rb"/MediaBox \[ 0 0 ([\d.]+) ([\d.]+) \]", (tmp_path / "page.pdf").read_bytes())
@@ -390,4 +390,47 @@ def test_race_plan_of_too_many_segments_is_warned_of(caplog):
     (table, _) = [t for ax in fig.axes for t in ax.tables]
     assert table[1, 0].get_text().get_fontsize() < TABLE_FONT_MIN_PT
     assert "150 segments make the table's rows" in caplog.text and "too small to read" in caplog.text
+    plt.close(fig)
+
+
+def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
+    """A segment that empties and tucks on a two-column page ("476, 422 last 710 m, tuck 190 m",
+    Ganna's Tokyo plan at 400 m segments) made the whole power column 5.0 pt, its 31 other rows
+    too. The column stops at TABLE_FONT_MIN_PT (6 pt); the long text shrinks alone, still
+    within its cell, and the warning names it."""
+    import logging
+
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    from test_simulate import make_course
+
+    from ttpace.report import TABLE_FONT_MIN_PT, race_plan_page
+
+    segments = 64
+    b = np.linspace(0.0, 64_000.0, segments + 1)
+    plan = pd.DataFrame({"segment_id": np.arange(1, segments + 1), "start_m": b[:-1], "end_m": b[1:],
+                         "power_w": 1234.0, "split_time_s": np.linspace(60.0, 3600.0, segments),
+                         "energy_end": 0.0, "empty_at_m": np.nan})
+    plan.loc[49, "empty_at_m"] = b[50] - 400.0  # segment 50 (1 km): tucks 500 m, empties 400 m before its end
+    end = np.arange(10.0, 64_000.0 + 1e-9, 10.0)
+    tucked = (end > b[49]) & (end <= b[49] + 500.0)
+    trace = pd.DataFrame({"distance_m": end, "time_s": end / 18.0, "power_w": np.where(tucked, 0.0, 1234.0),
+                          "coasting_m": np.where(tucked, 10.0, 0.0)})
+    summary = {"finish_time_s": 3600.0, "exhausted_power_w": 1000.0, "coasting_m": 500.0}
+    with caplog.at_level(logging.WARNING):
+        fig = race_plan_page(make_course(64_000.0, lambda d: 100 + 0 * d), plan, summary, None, "A", "c", "calm",
+                             {}, trace=trace)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    (_, right) = [t for ax in fig.axes for t in ax.tables]
+    long_text = "1234, 1000 last 400 m, tuck 500 m"
+    column = {r: cell.get_text() for (r, c), cell in right.get_celld().items() if c == 2}
+    (row,) = [r for r, text in column.items() if text.get_text() == long_text]
+    others = {round(text.get_fontsize(), 6) for r, text in column.items() if r not in (0, row)}
+    assert len(others) == 1 and others.pop() >= TABLE_FONT_MIN_PT
+    assert column[row].get_fontsize() < TABLE_FONT_MIN_PT
+    box, text = right[row, 2].get_window_extent(renderer), column[row].get_window_extent(renderer)
+    assert box.x0 <= text.x0 and text.x1 <= box.x1
+    assert f"the table's text {long_text!r} is" in caplog.text and "too small to read" in caplog.text
+    assert "segments make the table's rows" not in caplog.text  # the rows themselves are readable
     plt.close(fig)

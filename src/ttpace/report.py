@@ -234,9 +234,10 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         if len(pedalling) > 1:
             # The energy runs out inside the segment: the exhausted power from there. Near the
             # segment's end a kilometre to one decimal would read as its end ("from km 10.0" of a
-            # segment ending at 10.0): the metres left say it.
+            # segment ending at 10.0): the metres left say it, in few letters ("for the last 710 m,
+            # tuck 190 m" shrank a two-column page's power column to 3.4 pt).
             empty, left_m = pedalling["start_m"].iloc[1], r.end_m - pedalling["start_m"].iloc[1]
-            where = f"for the last {left_m:.0f} m" if left_m < 1000 else f"from km {empty / 1000:.1f}"
+            where = f"last {left_m:.0f} m" if left_m < 1000 else f"from km {empty / 1000:.1f}"
             text += f", {pedalling['pedalling_w'].iloc[1]:.0f} {where}"
         coast_m = float((steps["end_m"] - steps["start_m"])[steps["coast"]].sum())
         if coast_m:
@@ -247,14 +248,22 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
              _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
     table_gs = gs[2, :].subgridspec(1, columns, wspace=0.04)
+    fonts = []  # (the smallest font of a table's texts [pt], that text), a table each
     for c in range(columns):
         ax_tab = fig.add_subplot(table_gs[0, c])
         ax_tab.axis("off")
-        size = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
-                      [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
+        size, smallest = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
+                                [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
+        fonts.append(smallest)
     if size < TABLE_FONT_MIN_PT:
         log.warning("race-plan: %d segments make the table's rows %.1f pt, too small to read on the bike: plan "
                     "with fewer, longer segments (course.min_segment_length_m)", len(rows), size)
+    elif min(f[0] for f in fonts) < TABLE_FONT_MIN_PT:
+        # The rows are readable, but a text too long for its column shrank below them.
+        pt, text = min(fonts)
+        log.warning("race-plan: the table's text %r is %.1f pt to fit its column, too small to read on the bike: "
+                    "plan with fewer, longer segments (course.min_segment_length_m; up to %d the table has one "
+                    "column, twice as wide)", text, pt, ONE_COLUMN_MAX_ROWS)
     return fig
 
 
@@ -262,7 +271,7 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
     """The plan's table in ``ax``, from its top, rows as tall as ``rows_a_column`` rows and
     the header fill the axes (at most :data:`TABLE_ROW_MAX_IN`), the font as large as the
     row allows, then shrunk in a column whose texts do not all fit it. Returns the rows'
-    font size [pt]."""
+    font size [pt] and (the smallest font of its texts [pt], that text)."""
     box = ax.get_position()
     height_in = box.height * fig.get_figheight()
     row_in = min(TABLE_ROW_MAX_IN, height_in / (rows_a_column + 1))
@@ -276,7 +285,9 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
         if r == 0:
             cell.set_text_props(fontweight="bold")
     _fit_table_text(fig, table)
-    return size
+    cells = [cell for (r, _), cell in table.get_celld().items() if r > 0]
+    smallest = min(cells, key=lambda cell: (cell.get_text().get_fontsize(), -len(cell.get_text().get_text())))
+    return size, (smallest.get_text().get_fontsize(), smallest.get_text().get_text())
 
 
 def _fit_text_to_box(fig, text, ax, margin_in=0.25):
@@ -297,22 +308,35 @@ def _fit_text_to_box(fig, text, ax, margin_in=0.25):
 def _fit_table_text(fig, table):
     """Shrink each column's font until its widest text fits its cells with their padding (a
     power "647, 422 for the last 430 m" ran out of its column and was cut); one size a column,
-    so that a long text does not stand at 4 pt beside its column's 12 pt. Text width scales
-    with the font size but for the renderer's rounding of small glyphs: measured again after
-    each shrink, a few rounds."""
+    so that a long text does not stand at 4 pt beside its column's 12 pt. But a column does
+    not go below :data:`TABLE_FONT_MIN_PT` for one text (a segment that empties and tucks made
+    a two-column page's whole power column 5.0 pt): there the texts still too long shrink
+    alone. Text width scales with the font size but for the renderer's rounding of small
+    glyphs: measured again after each shrink, a few rounds."""
     fig.canvas.draw()  # places the cells
     renderer = fig.canvas.get_renderer()
     columns = {}
     for (_, c), cell in table.get_celld().items():
         columns.setdefault(c, []).append(cell)
+
+    def over(cell):
+        return cell.get_text().get_window_extent(renderer).width / (cell.get_window_extent(renderer).width
+                                                                     * (1 - 2 * cell.PAD))
+
     for cells in columns.values():
+        floor = min(TABLE_FONT_MIN_PT, min(cell.get_text().get_fontsize() for cell in cells))
         for _ in range(5):
-            over = max(cell.get_text().get_window_extent(renderer).width
-                       / (cell.get_window_extent(renderer).width * (1 - 2 * cell.PAD)) for cell in cells)
-            if over <= 1.0:
+            worst = max(over(cell) for cell in cells)
+            if worst <= 1.0:
                 break
+            size = max(floor, cells[0].get_text().get_fontsize() / worst * 0.98)
             for cell in cells:
-                cell.get_text().set_fontsize(cell.get_text().get_fontsize() / over * 0.98)
+                cell.get_text().set_fontsize(size)
+        for cell in cells:
+            for _ in range(5):
+                if (ratio := over(cell)) <= 1.0:
+                    break
+                cell.get_text().set_fontsize(cell.get_text().get_fontsize() / ratio * 0.98)
 
 
 # --------------------------------------------------------------------- index
