@@ -434,3 +434,69 @@ def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
     assert f"the table's text {long_text!r} is" in caplog.text and "too small to read" in caplog.text
     assert "segments make the table's rows" not in caplog.text  # the rows themselves are readable
     plt.close(fig)
+
+
+def test_race_plan_title_names_the_course_and_weather_the_plan_was_made_for(tmp_path):
+    """A course written to x.parquet and its plan to p.csv had the page read "A — x" and
+    "planned for: p (calm, dry road)": the files' names, not the race's. The course keeps the
+    name `ttpace course` gave it (the track's, or --name), the plan the --weather it was made
+    with (none without one); a summary whose weather is not a name is refused."""
+    import matplotlib.pyplot as plt
+
+    from ttpace.errors import InputError
+    from ttpace.report import race_plan_figure
+
+    course, plan = tmp_path / "x.parquet", tmp_path / "p.csv"
+    assert cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)]) == 0
+    rider = tmp_path / "r.json"
+    assert cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(rider)]) == 0
+    card = str(REPO / "data/riders/ganna.yaml")
+    titles = {}
+    for weather in (None, "rain"):
+        assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card", card, "-o", str(plan)]
+                   + (["--weather", weather] if weather else [])) == 0
+        fig = race_plan_figure(course, plan)
+        titles[weather] = fig._suptitle.get_text()
+        plt.close(fig)
+    assert titles[None].splitlines()[0].endswith("— demo-park-loop")
+    assert titles[None].splitlines()[-1] == "planned for: calm, dry road"
+    assert titles["rain"].splitlines()[-1] == "planned for: rain (calm, wet road)"
+    summary = json.loads(plan.with_suffix(".json").read_text())
+    plan.with_suffix(".json").write_text(json.dumps({**summary, "weather": 3}))
+    with pytest.raises(InputError, match="weather: must be null or the weather scenario's name, got 3"):
+        race_plan_figure(course, plan)
+
+
+def test_profile_power_labels_do_not_run_into_each_other():
+    """64 segments on Tokyo (400 m) labelled every change of power over the profile, and the
+    labels ran into "484484484". None overlaps another now, drawn, and each one names the
+    power of the segment under it; the first segment is labelled."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+    from test_simulate import make_course
+
+    from ttpace.report import race_plan_page
+
+    rng = np.random.default_rng(3)
+    segments = 64
+    b = np.linspace(0.0, 44_000.0, segments + 1)
+    power_w = rng.choice([422.0, 483.4, 484.4, 545.0], size=segments)
+    plan = pd.DataFrame({"segment_id": np.arange(1, segments + 1), "start_m": b[:-1], "end_m": b[1:],
+                         "power_w": power_w, "split_time_s": np.linspace(50.0, 3400.0, segments),
+                         "energy_end": 0.5, "empty_at_m": np.nan})
+    fig = race_plan_page(make_course(44_000.0, lambda d: 100 + 30 * np.sin(d / 3000)), plan,
+                         {"finish_time_s": 3400.0}, None, "A", "c", "calm", {})
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    labels = [t for ax in fig.axes if ax.get_ylabel() == "power [W]" for t in ax.texts]
+    assert len(labels) >= 10
+    boxes = [t.get_window_extent(renderer) for t in labels]
+    for i in range(len(boxes)):
+        for j in range(i):
+            assert not boxes[i].overlaps(boxes[j]), (labels[i].get_text(), labels[j].get_text())
+    for t in labels:
+        x_km = t.get_position()[0]
+        under = plan[(plan["start_m"] / 1000 < x_km) & (x_km < plan["end_m"] / 1000)]
+        assert t.get_text() == f"{under['power_w'].iloc[0]:.0f}"
+    assert labels[0].get_position()[0] == pytest.approx(b[1] / 2000)
+    plt.close(fig)

@@ -119,6 +119,7 @@ def _course(args):
                                         **{f"--figures ({k})": output_path(p, ".png") for k, p in figures.items()}})
     cfg = _config(args)
     course, segments, meta = C.build_course(args.track, cfg.course)
+    meta["name"] = name  # the race-plan page's title: a course written to t400.parquet is still its GPX's
     write_parquet(course, out, meta)
     with atomic_output(seg_path) as tmp:
         segments.to_csv(tmp, index=False, float_format="%.10g")
@@ -233,6 +234,7 @@ def _optimize(args):
     model = _load_model(args, _params(args, cfg))
     inputs = {option.lstrip("-").replace("-", "_"): path for option, path in _model_inputs(args).items()}
     table, trace, summary = plans.make_plan(model, cfg.optimizer, inputs)
+    summary["weather"] = getattr(args, "weather", None)  # its name on the race-plan page; None: as given by --param
     plans.write_plan(args.output, table, trace, summary)
     rec = summary.get("against_record")
     if rec and not rec["within"]:  # a coach takes the plan to the road: the terminal says it
@@ -642,9 +644,10 @@ def build_parser():
     rp.add_argument("--rider-card")
     rp.add_argument("--rider-name", help="rider's name on the page when no --rider-card is given (default: the "
                     "name on the card the plan was made with, else the plan's folder RIDER/COURSE/WEATHER.csv)")
-    rp.add_argument("--course-name", help="course name on the page (default: the course file's name)")
-    rp.add_argument("--weather", help="weather scenario's name on the page (default: the plan file's name, "
-                    "WEATHER.csv as the pipeline writes it)")
+    rp.add_argument("--course-name", help="course name on the page (default: the name `ttpace course` gave it, "
+                    "its --name or the track's file name)")
+    rp.add_argument("--weather", help="weather scenario's name on the page (default: the --weather the plan was "
+                    "made with, none if it had none; a plan of an earlier version: the plan file's name)")
     rp.add_argument("-o", "--output", required=True, help="path without extension")
     rp.set_defaults(func=_race_plan)
 

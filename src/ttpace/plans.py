@@ -555,6 +555,9 @@ def check_plan_summary(summary: dict, summary_path):
             _finite(record.get(k)) and record[k] >= 0 for k in RECORD_KEYS)):
         raise InputError(summary_path, "against_record", f"must be null or an object of {', '.join(RECORD_KEYS)} "
                          f"(numbers, not negative), got {record!r}")
+    weather = summary.get("weather")
+    if weather is not None and not isinstance(weather, str):  # the page's title prints it
+        raise InputError(summary_path, "weather", f"must be null or the weather scenario's name, got {weather!r}")
 
 
 def check_summary_is_of_plan(summary: dict, summary_path, plan: pd.DataFrame):

@@ -41,6 +41,9 @@ TABLE_FONT_MIN_PT = 6.0
 PAGE_TOP, PAGE_BOTTOM = 0.975, 0.025
 #: Height of a line of the page's title, a fraction of the page (13 pt with its spacing).
 TITLE_LINE_FRACTION = 0.0195
+#: Room a power label over the page's profile takes [in]: three digits at 8 pt are 0.21 in
+#: wide and 0.11 in tall, with a space between labels (0.24 in left "484484" touching).
+PROFILE_LABEL_WIDTH_IN, PROFILE_LABEL_HEIGHT_IN = 0.3, 0.13
 #: Letters of a line of the page's notes beside the map before it wraps.
 INFO_LINE_LETTERS = 52
 
@@ -200,17 +203,26 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
     axp = ax_prof.twinx()
     x = np.column_stack([plan["start_m"], plan["end_m"]]).ravel() / 1000
     axp.plot(x, np.repeat(plan["power_w"].to_numpy(), 2), color="C3", lw=2.5)
-    previous = None
-    for _, row in plan.iterrows():  # label where the power changes, not every segment
-        if previous is None or round(row["power_w"]) != round(previous):
-            axp.text((row["start_m"] + row["end_m"]) / 2000, row["power_w"] + 4, f"{row['power_w']:.0f}",
-                     ha="center", fontsize=8, color="C3")
-        previous = row["power_w"]
     axp.set_ylabel("power [W]", color="C3")
     # At least ±10 % of the mean power in view: a plan varied by 5 W must not read as a cliff.
     lo, hi = float(plan["power_w"].min()), float(plan["power_w"].max())
     mid, half = 0.5 * (lo + hi), max(0.5 * (hi - lo) * 1.15 + 6.0, POWER_AXIS_MIN_HALF_SPAN * plan["power_w"].mean())
     axp.set_ylim(mid - half, mid + half)
+    # A label where the power changes, not every segment, and none on another (64 segments on
+    # Tokyo ran into "484484484"): the table gives every segment's power.
+    box = ax_prof.get_position()
+    gap_km = PROFILE_LABEL_WIDTH_IN * float(km.iloc[-1] - km.iloc[0]) / (box.width * fig.get_figwidth())
+    gap_w = PROFILE_LABEL_HEIGHT_IN * 2 * half / (box.height * fig.get_figheight())
+    previous, drawn = None, []
+    for _, row in plan.iterrows():
+        at_km, at_w, label = (row["start_m"] + row["end_m"]) / 2000, row["power_w"] + 4, f"{row['power_w']:.0f}"
+        clear = all(abs(at_km - k) >= gap_km or abs(at_w - w) >= gap_w for k, w, _ in drawn)
+        # Back to the power last labelled after a segment too short for its own label: said already.
+        repeat = bool(drawn) and drawn[-1][2] == label
+        if (previous is None or round(row["power_w"]) != round(previous)) and clear and not repeat:
+            axp.text(at_km, at_w, label, ha="center", fontsize=8, color="C3")
+            drawn.append((at_km, at_w, label))
+        previous = row["power_w"]
     ax_prof.set_xlabel("distance [km]")
     ax_prof.set_title("power to hold on each segment", fontsize=10)
     tops = set(climb_tops(plan, course))
@@ -390,7 +402,10 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
                      rider_name=None, course_name="", weather_name=""):
     """:func:`race_plan_page` from the files of the earlier stages (what ``ttpace race-plan`` draws).
 
-    No ``course_name``: the course file's name; no ``weather_name``: the plan's (WEATHER.csv)."""
+    No ``course_name``: the name ``ttpace course`` recorded (its ``--name``, else the track's
+    file name), else the course file's; no ``weather_name``: the weather scenario the plan was
+    made with (none for a plan of ``--param`` winds), else, for a plan that did not record
+    it, its file's (WEATHER.csv)."""
     import json
 
     from .course import course_name as name_of_course
@@ -400,7 +415,7 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     from .plans import check_plan_on_course, plan_trace_for, read_plan
     from .rider import read_card
 
-    course, _ = read_course(course_path)
+    course, course_meta = read_course(course_path)
     plan, summary, _ = read_plan(plan_path)
     check_plan_on_course(plan, plan_path, course, course_path)
     if segments_path:
@@ -432,8 +447,9 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
         name = read_card(rider_card).name
     else:  # the name on the card the plan was made with, else its folder's
         name = rider_name or plan_rider_name(plan_path, summary) or "rider"
-    course_name = course_name or name_of_course(course_path)
-    weather_name = weather_name or Path(plan_path).stem
+    course_name = course_name or str(course_meta.get("name") or name_of_course(course_path))
+    # A plan written to p400.csv read "planned for: p400 (calm, dry road)".
+    weather_name = weather_name or (str(summary["weather"] or "") if "weather" in summary else Path(plan_path).stem)
     p = summary["params"]
     spec = {"wind_speed_mps": p["wind_speed_mps"], "wind_from_deg": p["wind_from_deg"], "rain": p["rain"]}
     trace = plan_trace_for(plan_path, plan)
