@@ -281,6 +281,11 @@ CARDS = {
     "badfix": ("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\nfit: {fixed: {ftp: 3}}\n",
                "not an Omni-PD parameter"),
     "notyaml": ("name: [unclosed\n", "not valid YAML"),
+    # YAML reads "yes" as true: "got True" alone did not say where the True came from.
+    "yescrr": ("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\ncrr: yes\n",
+               "'crr': must be a number in [0.001, 0.05], got True (YAML reads yes/no/on/off/true/false as a"),
+    "onfix": ("name: X\nmass_kg: 70\nbike_mass_kg: 8\ncda_m2: 0.2\nfit: {fixed: {a_w: on}}\n",
+              "'fit.fixed.a_w': must be a number in [0, 500], got True (YAML reads"),
 }
 
 

@@ -71,6 +71,13 @@ def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
 
 
+def _got(v) -> str:
+    """What a card's value was read as: YAML reads yes, no, on and off as true and false, so
+    "crr: yes" said "got True" with no word of where the True came from."""
+    return f"got {v!r}" + (" (YAML reads yes/no/on/off/true/false as a yes-or-no, not a number)"
+                           if isinstance(v, bool) else "")
+
+
 def read_card(path, need_cda=True) -> RiderCard:
     """A rider card (YAML), every field checked for type and physical range (:data:`CARD_RANGES`).
 
@@ -92,7 +99,7 @@ def read_card(path, need_cda=True) -> RiderCard:
         v = data[key]
         if not _is_number(v) or not ((lo <= v) if closed else (lo < v)) or v > hi:
             raise InputError(path, f"key {key!r}", f"must be a number in {'[' if closed else '('}{lo:g}, {hi:g}], "
-                             f"got {v!r}")
+                             + _got(v))
     for key in ("name", "sex", "note"):
         if key in data and data[key] is not None and not isinstance(data[key], (str, int, float)):
             raise InputError(path, f"key {key!r}", f"must be text, got {type(data[key]).__name__}")
@@ -112,7 +119,7 @@ def read_card(path, need_cda=True) -> RiderCard:
             raise InputError(path, f"key 'fit.fixed.{k}'", f"not an Omni-PD parameter ({', '.join(OMNI_PARAMS)})")
         lo, hi = OMNI_BOUNDS[k]
         if not _is_number(v) or not lo <= v <= hi:
-            raise InputError(path, f"key 'fit.fixed.{k}'", f"must be a number in [{lo:g}, {hi:g}], got {v!r}")
+            raise InputError(path, f"key 'fit.fixed.{k}'", f"must be a number in [{lo:g}, {hi:g}], " + _got(v))
     if "pmax_w" in fixed and "cp_w" in fixed and not fixed["pmax_w"] > fixed["cp_w"]:
         raise InputError(path, "key 'fit.fixed.pmax_w'", f"must exceed fit.fixed.cp_w ({fixed['pmax_w']!r} <= "
                          f"{fixed['cp_w']!r})")
