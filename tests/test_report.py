@@ -363,11 +363,20 @@ def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
     assert mean_power_line(plan, trace) == "mean power 275 W, 367 W pedalling"
     assert mean_power_line(plan) == f"mean target {(400 * 70 + 350 * 80 + 300 * 50) / 200:.0f} W"
     study = {"missed_targets": {"sd_fraction": 0.02, "p5_s": 201.0, "p95_s": 209.0, "stretch_m": [1000.0, 2000.0],
-                                "stretch_median_s": 83.2}}
+                                "stretch_median_s": 83.2, "exhausted_fraction": 0.683}}
     fig = race_plan_page(make_course(3000.0, lambda d: d / 100), plan, {"finish_time_s": 200.0}, study, "A",
                          "c", "calm", {}, trace=trace)
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "climb 1.0-2.0 km: 1:20.0 (1:23.2 missing targets)" in said and "mean power 275 W" in said
+    # The range (3:21.0 to 3:29.0) lies above the expected 3:20.0: the page says why.
+    assert "missed targets only cost time: the plan is the fastest your energy allows, a watt under is lost and " \
+           "a watt over paid back later (68 % of those races empty early)" in said
+    plt.close(fig)
+    # A range that holds the expected time needs no such word.
+    study["missed_targets"]["p5_s"] = 199.0
+    fig = race_plan_page(make_course(3000.0, lambda d: d / 100), plan, {"finish_time_s": 200.0}, study, "A",
+                         "c", "calm", {}, trace=trace)
+    assert "only cost time" not in " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())
     plt.close(fig)
 
 

@@ -189,6 +189,13 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         planned_s = float(np.interp(b, ends, splits) - np.interp(a, ends, splits))  # the stretch ends at segment ends
         lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {_hms(planned_s)} "
                      f"({_hms(miss['stretch_median_s'])} missing targets)")
+        if miss["p5_s"] > t_finish:
+            # The title's range lies wholly above the expected time (Dygert's flat demo plan:
+            # 56:17.7 expected, 56:22.5 to 56:29.8): why, in words.
+            emptied = miss.get("exhausted_fraction")
+            lines.append("missed targets only cost time: the plan is the fastest your energy allows, a watt under "
+                         "is lost and a watt over paid back later" + (f" ({emptied * 100:.0f} % of those races "
+                                                                       "empty early)" if emptied is not None else ""))
     # Lines wrapped to the room beside the map at 9 pt (a monospace letter 0.6 of it: 52
     # letters in 3.9 in).
     # A number keeps its unit on its line ("above 73 / km/h" was wrapped between them).
