@@ -307,6 +307,18 @@ def test_ride_without_power(tmp_path, capsys):
     out = tmp_path / "x.mmp.csv"
     assert cli(["mmp", str(ride), "-o", str(out)]) == 2
     assert "no power readings" in capsys.readouterr().err and not out.exists()
+    # Of several rides, one without a power meter is left out, said by name: a season's rides
+    # with one commute among them were all refused. None with power is refused.
+    powered = _gpx_ride(tmp_path / "powered.gpx", [300.0] * 120)
+    assert cli(["mmp", str(powered), str(ride), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "nopower.gpx: no power readings (no power meter): left out of the curve" in err
+    curve = pd.read_csv(out, comment="#")
+    assert (curve["power_w"] == 300.0).all() and curve["source"].str.contains("powered.gpx").all()
+    out.unlink()
+    other = _gpx_ride(tmp_path / "nopower2.gpx", [None] * 60)
+    assert cli(["mmp", str(ride), str(other), "-o", str(out)]) == 2
+    assert "none of the 2 rides has power readings" in capsys.readouterr().err and not out.exists()
     bad = tmp_path / "junk.fit"
     bad.write_bytes(b"not a fit file at all")
     assert cli(["mmp", str(bad), "-o", str(out)]) == 2

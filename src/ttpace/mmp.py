@@ -281,12 +281,15 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     Columns ``duration_s, power_w, envelope_power_w, source`` (see :data:`MMP_CSV_HEADER`);
     ``attrs["notes"]`` holds the warnings raised while reading the rides. A ride given twice
     (the same file, or another file with the same bytes: a copy) is counted once, with a
-    warning: the curve is the same either way, but the rider meant to give two rides.
+    warning: the curve is the same either way, but the rider meant to give two rides. Of
+    several rides, one without power readings is left out with a warning (of one, or when
+    none has power, it is refused).
     """
     best = np.full(len(durations_s), np.nan)
     source = [""] * len(durations_s)
     notes = []
     seen = {}  # the bytes' digest -> the first path with them
+    powerless = []
     for path in paths:
         digest = sha256_of(path) if Path(path).is_file() else None
         if digest is not None and digest in seen:
@@ -299,12 +302,21 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
         if digest is not None:
             seen[digest] = path
         ride = read_ride(path)
+        if len(paths) > 1 and not np.isfinite(ride.data["power_w"]).any():
+            # A season's rides with one commute on a bike without a power meter refused them all.
+            message = "no power readings (no power meter): left out of the curve"
+            notes.append(f"{Path(path).name}: {message}")
+            log.warning("%s: %s", path, message)
+            powerless.append(path)
+            continue
         b = best_mean_power(one_hz_pieces(*ride_power(ride)), durations_s)
         notes += [f"{Path(path).name}: {n}" for n in ride.notes]
         for i in range(len(durations_s)):
             if np.isfinite(b[i]) and not (b[i] <= best[i]):
                 best[i], source[i] = b[i], f"best {durations_s[i]} s of ride {Path(path).name}"
     ok = np.isfinite(best)
+    if powerless and len(powerless) == len(seen):
+        raise InputError(paths[0], "", f"none of the {len(powerless)} rides has power readings (no power meter)")
     if not ok.any():
         raise InputError(paths[0], "", "no ride is long enough for the shortest duration")
     d = np.asarray(durations_s)[ok]
