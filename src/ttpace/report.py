@@ -191,7 +191,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
                      f"({_hms(miss['stretch_median_s'])} missing targets)")
         if miss["p5_s"] > t_finish:
             # The title's range lies wholly above the expected time (Dygert's flat demo plan:
-            # 56:17.7 expected, 56:22.5 to 56:29.8): why, in words.
+            # 57:01.1 expected, 57:02.4 to 57:07.9): why, in words.
             emptied = miss.get("exhausted_fraction")
             lines.append("missed targets only cost time: the plan is the fastest your energy allows, a watt under "
                          "is lost and a watt over paid back later" + (f" ({emptied * 100:.0f} % of those races "
