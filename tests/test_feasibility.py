@@ -150,8 +150,8 @@ def test_optimize_cli_writes_the_checks_and_the_page_says_them(tmp_path):
     from ttpace.report import plan_check_lines
 
     course, plan = tmp_path / "park.parquet", tmp_path / "plan.csv"
-    cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)])
-    cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(tmp_path / "ganna.json")])
+    assert cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(tmp_path / "ganna.json")]) == 0
     cli(["optimize", "--course", str(course), "--rider", str(tmp_path / "ganna.json"), "--rider-card",
          str(REPO / "data/riders/ganna.yaml"), "-o", str(plan)])
     summary = json.loads(plan.with_suffix(".json").read_text())
@@ -216,8 +216,8 @@ def test_optimize_warns_when_the_plan_is_above_the_riders_record(tmp_path, capsy
     from ttpace.cli import main as cli
 
     course, plan, rider = tmp_path / "park.parquet", tmp_path / "plan.csv", tmp_path / "ganna.json"
-    cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)])
-    cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(rider)])
+    assert cli(["course", str(REPO / "data/tracks/demo-park-loop.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(rider)]) == 0
     fitted = json.loads(rider.read_text())
     fitted["points"]["power_w"][0] = 450.0  # the 240-s point
     rider.write_text(json.dumps(fitted))
@@ -241,13 +241,15 @@ def test_optimize_says_a_plan_of_the_papers_model_is_beyond_the_curve_too(tmp_pa
     from ttpace.cli import main as cli
 
     course, plan, rider = tmp_path / "flat.parquet", tmp_path / "plan.csv", tmp_path / "vanderpoel.json"
-    cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)])
-    cli(["fit", str(REPO / "data/riders/vanderpoel.mmp.csv"), "-o", str(rider)])
+    assert cli(["course", str(REPO / "data/tracks/demo-flat-p2p.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(REPO / "data/riders/vanderpoel.mmp.csv"), "-o", str(rider)]) == 0
     capsys.readouterr()
     assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card",
                 str(REPO / "data/riders/vanderpoel.yaml"), "--param", "fatigue=paper", "-o", str(plan)]) == 0
     summary = json.loads(plan.with_suffix(".json").read_text())
     assert summary["within_curve"] is False and summary["against_record"]["within"] is False
     err = capsys.readouterr().err
-    assert "it is beyond the rider's fitted curve too (fatigue model paper)" in err
+    hard = summary["hardest_effort"]
+    assert f"it is beyond the rider's fitted curve too, {hard['ratio'] * 100:.1f} % of it for " \
+           f"{hard['duration_s'] // 60:.0f}:{hard['duration_s'] % 60:02.0f} (fatigue model paper)" in err
     assert "the curve it keeps within" not in err

@@ -291,7 +291,7 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
     from test_simulate import make_course
 
     from ttpace import plots
-    from ttpace.report import race_plan_page
+    from ttpace.report import TABLE_FONT_MIN_PT, race_plan_page
 
     course = make_course(150_000.0, lambda d: 100 + 50 * np.sin(d / 9000))
     b = np.linspace(0.0, 150_000.0, segments + 1)
@@ -324,11 +324,17 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
         box, text = cell.get_window_extent(renderer), cell.get_text().get_window_extent(renderer)
         assert text.x0 >= box.x0 and text.x1 <= box.x1, (cell.get_text().get_text(), text.width, box.width)
     assert min(t[r, 0].get_text().get_fontsize() for t in tables for r in range(1, segments // len(tables))) >= 8.0
-    # One size a column: a long text shrinks its column, not itself alone (4.4 pt beside 12 pt).
+    # One size a column: a long text shrinks its column, not itself alone (4.4 pt beside 12 pt),
+    # but for a few texts that would take their column below TABLE_FONT_MIN_PT (at 60 rows the
+    # splits "1:45:45.8 ▲top"): those shrink alone, at most a quarter of the column; where more
+    # would (the kilometres of three digits), the column has one size.
     for t in tables:
         for c in range(4):
-            sizes = {round(cell.get_text().get_fontsize(), 6) for (r, cc), cell in t.get_celld().items() if cc == c}
-            assert len(sizes) == 1, (c, sizes)
+            sizes = [round(cell.get_text().get_fontsize(), 6) for (r, cc), cell in t.get_celld().items() if cc == c]
+            readable = {s for s in sizes if s >= TABLE_FONT_MIN_PT}
+            assert len(readable) <= 1, (c, readable)
+            if len(set(sizes)) > 1:
+                assert len(readable) == 1 and sum(s < TABLE_FONT_MIN_PT for s in sizes) <= len(sizes) // 4, (c, sizes)
     page = fig.bbox
     for artist in fig.findobj(plt.Text):
         if artist.get_visible() and artist.get_text().strip():
@@ -405,8 +411,9 @@ def test_race_plan_of_too_many_segments_is_warned_of(caplog):
 def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
     """A segment that empties and tucks on a two-column page ("476, 422 last 710 m, tuck 190 m",
     Ganna's Tokyo plan at 400 m segments) made the whole power column 5.0 pt, its 31 other rows
-    too. The column stops at TABLE_FONT_MIN_PT (6 pt); the long text shrinks alone, still
-    within its cell, and the warning names it."""
+    too; a column held at 6 pt still stood below the other table's 7.8 pt. The long text
+    shrinks alone, still within its cell, the rest of its column is as large as the other
+    table's (the same texts: "1234"), and the warning names the text and its segment."""
     import logging
 
     import matplotlib.pyplot as plt
@@ -431,16 +438,18 @@ def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
                              {}, trace=trace)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    (_, right) = [t for ax in fig.axes for t in ax.tables]
+    (left, right) = [t for ax in fig.axes for t in ax.tables]
     long_text = "1234, 1000 last 400 m, tuck 500 m"
     column = {r: cell.get_text() for (r, c), cell in right.get_celld().items() if c == 2}
     (row,) = [r for r, text in column.items() if text.get_text() == long_text]
     others = {round(text.get_fontsize(), 6) for r, text in column.items() if r not in (0, row)}
-    assert len(others) == 1 and others.pop() >= TABLE_FONT_MIN_PT
+    left_sizes = {round(cell.get_text().get_fontsize(), 6) for (r, c), cell in left.get_celld().items() if c == 2 and r}
+    assert len(others) == 1 and others == left_sizes and others.pop() > TABLE_FONT_MIN_PT
     assert column[row].get_fontsize() < TABLE_FONT_MIN_PT
     box, text = right[row, 2].get_window_extent(renderer), column[row].get_window_extent(renderer)
     assert box.x0 <= text.x0 and text.x1 <= box.x1
-    assert f"the table's text {long_text!r} is" in caplog.text and "too small to read" in caplog.text
+    assert "1 of the table's texts shrank below 6 pt" in caplog.text and "too small to read" in caplog.text
+    assert f"the smallest segment 50's {long_text!r} at {column[row].get_fontsize():.1f} pt" in caplog.text
     assert "segments make the table's rows" not in caplog.text  # the rows themselves are readable
     plt.close(fig)
 
@@ -449,7 +458,8 @@ def test_race_plan_title_names_the_course_and_weather_the_plan_was_made_for(tmp_
     """A course written to x.parquet and its plan to p.csv had the page read "A — x" and
     "planned for: p (calm, dry road)": the files' names, not the race's. The course keeps the
     name `ttpace course` gave it (the track's, or --name), the plan the --weather it was made
-    with (none without one); a summary whose weather is not a name is refused."""
+    with (none without one, or where --param changed its air or road); a summary whose weather
+    is not a name is refused."""
     import matplotlib.pyplot as plt
 
     from ttpace.errors import InputError
@@ -461,15 +471,18 @@ def test_race_plan_title_names_the_course_and_weather_the_plan_was_made_for(tmp_
     assert cli(["fit", str(REPO / "data/riders/ganna.mmp.csv"), "-o", str(rider)]) == 0
     card = str(REPO / "data/riders/ganna.yaml")
     titles = {}
-    for weather in (None, "rain"):
+    for case, extra in {None: [], "rain": ["--weather", "rain"],
+                        "calm+wind": ["--weather", "calm", "--param", "wind_speed_mps=5"]}.items():
         assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card", card, "-o", str(plan)]
-                   + (["--weather", weather] if weather else [])) == 0
+                   + extra) == 0
         fig = race_plan_figure(course, plan)
-        titles[weather] = fig._suptitle.get_text()
+        titles[case] = fig._suptitle.get_text()
         plt.close(fig)
     assert titles[None].splitlines()[0].endswith("— demo-park-loop")
     assert titles[None].splitlines()[-1] == "planned for: calm, dry road"
     assert titles["rain"].splitlines()[-1] == "planned for: rain (calm, wet road)"
+    # A scenario changed by --param is not that scenario: "calm (wind 5 m/s ...)" said both.
+    assert titles["calm+wind"].splitlines()[-1].startswith("planned for: wind 5 m/s")
     summary = json.loads(plan.with_suffix(".json").read_text())
     plan.with_suffix(".json").write_text(json.dumps({**summary, "weather": 3}))
     with pytest.raises(InputError, match="weather: must be null or the weather scenario's name, got 3"):

@@ -312,13 +312,21 @@ def test_ride_without_power(tmp_path, capsys):
     powered = _gpx_ride(tmp_path / "powered.gpx", [300.0] * 120)
     assert cli(["mmp", str(powered), str(ride), "-o", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "nopower.gpx: no power readings (no power meter): left out of the curve" in err
+    assert "nopower.gpx: the ride has no power readings (no power meter): left out of the curve" in err
     curve = pd.read_csv(out, comment="#")
     assert (curve["power_w"] == 300.0).all() and curve["source"].str.contains("powered.gpx").all()
     out.unlink()
+    spiky = _gpx_ride(tmp_path / "spiky.gpx", [4000.0] * 60)  # every reading above 3,000 W: dropped
+    assert cli(["mmp", str(powered), str(spiky), "-o", str(out)]) == 0
+    assert "spiky.gpx: no power reading is plausible: left out of the curve" in capsys.readouterr().err
+    out.unlink()
     other = _gpx_ride(tmp_path / "nopower2.gpx", [None] * 60)
     assert cli(["mmp", str(ride), str(other), "-o", str(out)]) == 2
-    assert "none of the 2 rides has power readings" in capsys.readouterr().err and not out.exists()
+    assert "none of the 2 rides has a plausible power reading" in capsys.readouterr().err and not out.exists()
+    # One ride given twice is one ride: its own message, not "none of the 1 rides".
+    assert cli(["mmp", str(ride), str(ride), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "the ride has no power readings (no power meter)" in err and "none of" not in err and not out.exists()
     bad = tmp_path / "junk.fit"
     bad.write_bytes(b"not a fit file at all")
     assert cli(["mmp", str(bad), "-o", str(out)]) == 2

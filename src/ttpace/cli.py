@@ -231,19 +231,24 @@ def _optimize(args):
     outputs = plans.plan_outputs(args.output)
     check_paths(_model_inputs(args), outputs)
     cfg = _config(args)
-    model = _load_model(args, _params(args, cfg))
+    params = _params(args, cfg)
+    model = _load_model(args, params)
     inputs = {option.lstrip("-").replace("-", "_"): path for option, path in _model_inputs(args).items()}
     table, trace, summary = plans.make_plan(model, cfg.optimizer, inputs)
-    summary["weather"] = getattr(args, "weather", None)  # its name on the race-plan page; None: as given by --param
+    summary["weather"] = plans.weather_name(cfg, args.weather, params)  # its name on the race-plan page
     plans.write_plan(args.output, table, trace, summary)
     rec = summary.get("against_record")
     if rec and not rec["within"]:  # a coach takes the plan to the road: the terminal says it
-        minutes, seconds = divmod(round(rec["duration_s"]), 60)
+        from .report import _m_ss
+
         # A plan of the paper's model is beyond the curve as well: the curve is not to blame there.
+        hard = summary.get("hardest_effort")
         why = "the curve it keeps within is above the rider's own best there" if summary.get("within_curve", True) \
-            else f"it is beyond the rider's fitted curve too (fatigue model {model.params.fatigue})"
-        log.warning("%s: the plan asks %.0f W for %d:%02d, %.1f %% of the rider's best on record for that long "
-                    "(%.0f W, %s): %s", args.output, rec["plan_w"], minutes, seconds, rec["ratio"] * 100,
+            else "it is beyond the rider's fitted curve too" + (
+                f", {hard['ratio'] * 100:.1f} % of it for {_m_ss(hard['duration_s'])}" if hard else "") + \
+            f" (fatigue model {model.params.fatigue})"
+        log.warning("%s: the plan asks %.0f W for %s, %.1f %% of the rider's best on record for that long "
+                    "(%.0f W, %s): %s", args.output, rec["plan_w"], _m_ss(rec["duration_s"]), rec["ratio"] * 100,
                     rec["recorded_w"], model.rider.get("input_file", args.rider), why)
     t = summary["finish_time_s"]
     print(f"{summary['optimizer']}: " + (f"{t:.1f} s" if t is not None else "does not finish") +
@@ -645,7 +650,7 @@ def build_parser():
     rp.add_argument("--rider-name", help="rider's name on the page when no --rider-card is given (default: the "
                     "name on the card the plan was made with, else the plan's folder RIDER/COURSE/WEATHER.csv)")
     rp.add_argument("--course-name", help="course name on the page (default: the name `ttpace course` gave it, "
-                    "its --name or the track's file name)")
+                    "its --name or the track's file name; for a course of an earlier version, the course file's)")
     rp.add_argument("--weather", help="weather scenario's name on the page (default: the --weather the plan was "
                     "made with, none if it had none; a plan of an earlier version: the plan file's name)")
     rp.add_argument("-o", "--output", required=True, help="path without extension")

@@ -203,17 +203,22 @@ def read_ride(path) -> Ride:
     return ride
 
 
+class NoPowerError(InputError):
+    """A ride with no plausible power reading: among several rides it is left out."""
+
+
 def ride_power(ride: Ride, max_power_w=MAX_PLAUSIBLE_POWER_W):
     """(timestamps [s], power [W]) of the readings that carry a plausible power.
 
-    Readings above ``max_power_w`` are dropped as missing, with a warning.
+    Readings above ``max_power_w`` are dropped as missing, with a warning; none left, or none
+    at all, raises :class:`NoPowerError`.
     """
     t = ride.data["time_s"].to_numpy(float)
     p = ride.data["power_w"].to_numpy(float)
     has = np.isfinite(p)
     if not has.any():
-        raise InputError(ride.path, "", f"{ride.scope} {'has' if ride.scope == 'the ride' else 'have'} "
-                         "no power readings (no power meter)")
+        raise NoPowerError(ride.path, "", f"{ride.scope} {'has' if ride.scope == 'the ride' else 'have'} "
+                           "no power readings (no power meter)")
     bad = has & (p < 0)
     if bad.any():
         raise InputError(ride.path, f"reading {int(np.flatnonzero(bad)[0]) + 1}", "negative power")
@@ -223,7 +228,7 @@ def ride_power(ride: Ride, max_power_w=MAX_PLAUSIBLE_POWER_W):
                                      f"of {max_power_w:g} W (highest {p[spikes].max():,.0f} W) as missing")
     keep = has & ~spikes
     if not keep.any():
-        raise InputError(ride.path, "", "no power reading is plausible")
+        raise NoPowerError(ride.path, "", "no power reading is plausible")
     return t[keep], p[keep]
 
 
@@ -282,8 +287,8 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     ``attrs["notes"]`` holds the warnings raised while reading the rides. A ride given twice
     (the same file, or another file with the same bytes: a copy) is counted once, with a
     warning: the curve is the same either way, but the rider meant to give two rides. Of
-    several rides, one without power readings is left out with a warning (of one, or when
-    none has power, it is refused).
+    several rides, one without a plausible power reading (no power meter) is left out with a
+    warning (of one, or when none has power, it is refused).
     """
     best = np.full(len(durations_s), np.nan)
     source = [""] * len(durations_s)
@@ -302,21 +307,27 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
         if digest is not None:
             seen[digest] = path
         ride = read_ride(path)
-        if len(paths) > 1 and not np.isfinite(ride.data["power_w"]).any():
+        try:
+            b = best_mean_power(one_hz_pieces(*ride_power(ride)), durations_s)
+        except NoPowerError as exc:
+            if len(paths) == 1:
+                raise
             # A season's rides with one commute on a bike without a power meter refused them all.
-            message = "no power readings (no power meter): left out of the curve"
+            message = f"{exc.problem}: left out of the curve"
             notes.append(f"{Path(path).name}: {message}")
             log.warning("%s: %s", path, message)
-            powerless.append(path)
+            powerless.append(exc)
             continue
-        b = best_mean_power(one_hz_pieces(*ride_power(ride)), durations_s)
         notes += [f"{Path(path).name}: {n}" for n in ride.notes]
         for i in range(len(durations_s)):
             if np.isfinite(b[i]) and not (b[i] <= best[i]):
                 best[i], source[i] = b[i], f"best {durations_s[i]} s of ride {Path(path).name}"
     ok = np.isfinite(best)
     if powerless and len(powerless) == len(seen):
-        raise InputError(paths[0], "", f"none of the {len(powerless)} rides has power readings (no power meter)")
+        if len(seen) == 1:  # one ride, given twice
+            raise powerless[0]
+        raise InputError(paths[0], "", f"none of the {len(seen)} rides has a plausible power reading (no power "
+                         f"meter, or every reading above {MAX_PLAUSIBLE_POWER_W:,.0f} W)")
     if not ok.any():
         raise InputError(paths[0], "", "no ride is long enough for the shortest duration")
     d = np.asarray(durations_s)[ok]

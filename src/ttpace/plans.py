@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from . import physics as ph
-from .config import Config, OptimizerConfig
+from .config import Config, OptimizerConfig, WeatherScenario
 from .errors import InputError
 from .provenance import finite_or_none, input_record, json_safe
 
@@ -54,6 +54,18 @@ def model_params(cfg: Config, weather: str | None = None, pairs=(), where="--par
         w = cfg.weather[weather]
         base = ph.parse_params(w.model_dump(exclude_none=True), base, where=f"{source}: weather.{weather}")
     return ph.parse_params(list(pairs), base, where=where)
+
+
+def weather_name(cfg: Config, weather: str | None, params: ph.ModelParams) -> str | None:
+    """The weather scenario a plan was made for, by name, for its page; None without one, or
+    where ``params`` (its ``--param`` pairs) changed any of the scenario's air and road (a
+    plan of ``--weather calm --param wind_speed_mps=5`` read "planned for: calm (wind 5 m/s
+    ...)")."""
+    if weather is None:
+        return None
+    scenario = model_params(cfg, weather)
+    fields = [f for f in WeatherScenario.model_fields if hasattr(params, f)]
+    return weather if all(getattr(params, f) == getattr(scenario, f) for f in fields) else None
 
 
 def check_config(cfg: Config):

@@ -44,6 +44,8 @@ TITLE_LINE_FRACTION = 0.0195
 #: Room a power label over the page's profile takes [in]: three digits at 8 pt are 0.21 in
 #: wide and 0.11 in tall, with a space between labels (0.24 in left "484484" touching).
 PROFILE_LABEL_WIDTH_IN, PROFILE_LABEL_HEIGHT_IN = 0.3, 0.13
+#: At most 1/4 of a table column's texts shrink alone below TABLE_FONT_MIN_PT (see _fit_table_text).
+ALONE_FRACTION_DENOMINATOR = 4
 #: Letters of a line of the page's notes beside the map before it wraps.
 INFO_LINE_LETTERS = 52
 
@@ -195,7 +197,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
             emptied = miss.get("exhausted_fraction")
             lines.append("missed targets only cost time: the plan is the fastest your energy allows, a watt under "
                          "is lost and a watt over paid back later" + (f" ({emptied * 100:.0f} % of those races "
-                                                                       "empty early)" if emptied is not None else ""))
+                                                                       "empty early)" if emptied else ""))
     # Lines wrapped to the room beside the map at 9 pt (a monospace letter 0.6 of it: 52
     # letters in 3.9 in).
     # A number keeps its unit on its line ("above 73 / km/h" was wrapped between them).
@@ -267,22 +269,23 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
              _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
     table_gs = gs[2, :].subgridspec(1, columns, wspace=0.04)
-    fonts = []  # (the smallest font of a table's texts [pt], that text), a table each
+    small = []  # (font [pt], text, segment) of every text too small to read
     for c in range(columns):
         ax_tab = fig.add_subplot(table_gs[0, c])
         ax_tab.axis("off")
-        size, smallest = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
-                                [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
-        fonts.append(smallest)
+        size, too_small = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
+                                 [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
+        small += too_small
     if size < TABLE_FONT_MIN_PT:
         log.warning("race-plan: %d segments make the table's rows %.1f pt, too small to read on the bike: plan "
                     "with fewer, longer segments (course.min_segment_length_m)", len(rows), size)
-    elif min(f[0] for f in fonts) < TABLE_FONT_MIN_PT:
-        # The rows are readable, but a text too long for its column shrank below them.
-        pt, text = min(fonts)
-        log.warning("race-plan: the table's text %r is %.1f pt to fit its column, too small to read on the bike: "
-                    "plan with fewer, longer segments (course.min_segment_length_m; up to %d the table has one "
-                    "column, twice as wide)", text, pt, ONE_COLUMN_MAX_ROWS)
+    elif small:
+        # The rows are readable, but texts too long for their column shrank below them.
+        pt, text, segment = min(small)
+        log.warning("race-plan: %d of the table's texts shrank below %.0f pt to fit their columns (too small to "
+                    "read on the bike), the smallest segment %s's %r at %.1f pt: plan with fewer, longer segments "
+                    "(course.min_segment_length_m; up to %d the table has one column, twice as wide)", len(small),
+                    TABLE_FONT_MIN_PT, segment, text, pt, ONE_COLUMN_MAX_ROWS)
     return fig
 
 
@@ -290,7 +293,8 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
     """The plan's table in ``ax``, from its top, rows as tall as ``rows_a_column`` rows and
     the header fill the axes (at most :data:`TABLE_ROW_MAX_IN`), the font as large as the
     row allows, then shrunk in a column whose texts do not all fit it. Returns the rows'
-    font size [pt] and (the smallest font of its texts [pt], that text)."""
+    font size [pt] and ``(font [pt], text, segment)`` of each text below
+    :data:`TABLE_FONT_MIN_PT`."""
     box = ax.get_position()
     height_in = box.height * fig.get_figheight()
     row_in = min(TABLE_ROW_MAX_IN, height_in / (rows_a_column + 1))
@@ -304,9 +308,9 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
         if r == 0:
             cell.set_text_props(fontweight="bold")
     _fit_table_text(fig, table)
-    cells = [cell for (r, _), cell in table.get_celld().items() if r > 0]
-    smallest = min(cells, key=lambda cell: (cell.get_text().get_fontsize(), -len(cell.get_text().get_text())))
-    return size, (smallest.get_text().get_fontsize(), smallest.get_text().get_text())
+    small = [(text.get_fontsize(), text.get_text(), rows[r - 1][0]) for (r, _), cell in table.get_celld().items()
+             if r > 0 and (text := cell.get_text()).get_fontsize() < TABLE_FONT_MIN_PT]
+    return size, small
 
 
 def _fit_text_to_box(fig, text, ax, margin_in=0.25):
@@ -327,11 +331,12 @@ def _fit_text_to_box(fig, text, ax, margin_in=0.25):
 def _fit_table_text(fig, table):
     """Shrink each column's font until its widest text fits its cells with their padding (a
     power "647, 422 for the last 430 m" ran out of its column and was cut); one size a column,
-    so that a long text does not stand at 4 pt beside its column's 12 pt. But a column does
-    not go below :data:`TABLE_FONT_MIN_PT` for one text (a segment that empties and tucks made
-    a two-column page's whole power column 5.0 pt): there the texts still too long shrink
-    alone. Text width scales with the font size but for the renderer's rounding of small
-    glyphs: measured again after each shrink, a few rounds."""
+    so that a long text does not stand at 4 pt beside its column's 12 pt. But a text that
+    would take its column below :data:`TABLE_FONT_MIN_PT` (a segment that empties and tucks
+    made a two-column page's whole power column 5.0 pt) shrinks alone, and the column is
+    sized for the others, as long as such texts are at most a quarter of the column. Text
+    width scales with the font size but for the renderer's rounding of small glyphs: measured
+    again after each shrink, a few rounds."""
     fig.canvas.draw()  # places the cells
     renderer = fig.canvas.get_renderer()
     columns = {}
@@ -344,13 +349,20 @@ def _fit_table_text(fig, table):
 
     for cells in columns.values():
         floor = min(TABLE_FONT_MIN_PT, min(cell.get_text().get_fontsize() for cell in cells))
+        rest = list(cells)  # the cells that share the column's size
         for _ in range(5):
-            worst = max(over(cell) for cell in cells)
+            size = rest[0].get_text().get_fontsize()
+            # A text that would take the column below the floor is left to shrink alone, if such
+            # texts are few: where most are (kilometres of three digits in a narrow column), one
+            # size for all reads better than most of a column at one size and the rest at another.
+            below = [cell for cell in rest if size / over(cell) * 0.98 < floor]
+            if below and len(cells) - len(rest) + len(below) <= len(cells) // ALONE_FRACTION_DENOMINATOR:
+                rest = [cell for cell in rest if cell not in below]
+            worst = max(over(cell) for cell in rest)
             if worst <= 1.0:
                 break
-            size = max(floor, cells[0].get_text().get_fontsize() / worst * 0.98)
-            for cell in cells:
-                cell.get_text().set_fontsize(size)
+            for cell in rest:
+                cell.get_text().set_fontsize(size / worst * 0.98)
         for cell in cells:
             for _ in range(5):
                 if (ratio := over(cell)) <= 1.0:
