@@ -30,15 +30,26 @@ from ttpace.rider import fit_rider, read_card  # noqa: E402
 from ttpace.simulate import RaceModel  # noqa: E402
 
 
+def _lengths_m(text):
+    try:
+        lengths = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: lengths in metres, comma-separated (800,400,200)") from None
+    if not all(0 < x < 1e6 for x in lengths):
+        raise argparse.ArgumentTypeError(f"{text!r}: every length must be above 0 m")
+    return lengths
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--shared", default=str(REPO.parent / "shared" / "data"))
-    ap.add_argument("--lengths-m", default="800,400,200", help="min_segment_length_m values, comma-separated [m]")
+    ap.add_argument("--lengths-m", type=_lengths_m, default="800,400,200",
+                    help="min_segment_length_m values, comma-separated [m]")
     args = ap.parse_args(argv)
     gpx = Path(args.shared) / "courses" / "tokyo2020-men-itt.gpx"
     if not gpx.exists():
         sys.exit(f"segment_length: {gpx}: not found (the real Tokyo course is in ../shared/data)")
-    lengths_m = [float(x) for x in args.lengths_m.split(",")]
+    lengths_m = args.lengths_m
     rider = fit_rider(REPO / "data/riders/ganna.mmp.csv", REPO / "data/riders/ganna.yaml")
     card = read_card(REPO / "data/riders/ganna.yaml")
     params = ph.ModelParams(physics="realistic", fatigue="curve")
