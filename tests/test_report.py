@@ -3,6 +3,7 @@
 import json
 import re
 
+import fitdecode
 import numpy as np
 import pytest
 import yaml
@@ -483,6 +484,13 @@ def test_race_plan_title_names_the_course_and_weather_the_plan_was_made_for(tmp_
     assert titles["rain"].splitlines()[-1] == "planned for: rain (calm, wet road)"
     # A scenario changed by --param is not that scenario: "calm (wind 5 m/s ...)" said both.
     assert titles["calm+wind"].splitlines()[-1].startswith("planned for: wind 5 m/s")
+    # The head unit's workout is named after the course too ("Filippo Ganna x").
+    workout = tmp_path / "p.workout.fit"
+    assert cli(["export", str(plan), "--course", str(course), "--format", "fit-workout", "-o", str(workout)]) == 0
+    with fitdecode.FitReader(workout) as reader:
+        (name,) = [m.get_value("wkt_name") for m in reader if m.frame_type == fitdecode.FIT_FRAME_DATA
+                   and m.name == "workout"]
+    assert name == "Filippo Ganna demo-park-loop"
     summary = json.loads(plan.with_suffix(".json").read_text())
     plan.with_suffix(".json").write_text(json.dumps({**summary, "weather": 3}))
     with pytest.raises(InputError, match="weather: must be null or the weather scenario's name, got 3"):

@@ -546,7 +546,8 @@ def build_parser():
     ex.add_argument("--course", required=True, help="course Parquet the plan was made for")
     ex.add_argument("--format", required=True, choices=["fit-workout", "fit-course"])
     ex.add_argument("--rider-name", help="default: from the plan's rider card")
-    ex.add_argument("--course-name", help="default: the course file's name")
+    ex.add_argument("--course-name", help="default: the name `ttpace course` gave it, its --name or the track's "
+                    "file name; for a course of an earlier version, the course file's")
     ex.add_argument("--power-range-fraction", type=float,
                     help="workout target: the planned power ± this fraction of it (default: "
                     "ttpace.export.POWER_RANGE_FRACTION, 0.03)")

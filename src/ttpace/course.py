@@ -793,6 +793,13 @@ def course_name(path) -> str:
     return name[: -len(".profile.csv")] if name.endswith(".profile.csv") else Path(path).stem
 
 
+def recorded_course_name(course_path, meta: dict) -> str:
+    """A gridded course's name for a page or a head unit: the one ``ttpace course`` recorded
+    (its ``--name``, else the track's), else, for a course of an earlier version, the course
+    file's (a course written to t400.parquet named its page and workout "t400")."""
+    return str(meta.get("name") or course_name(course_path))
+
+
 def discover_courses(directories) -> dict[str, str]:
     """Course name -> file, for every GPX and profile CSV in ``directories``.
 

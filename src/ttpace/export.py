@@ -382,7 +382,7 @@ def head_unit_files(plan_path) -> list[Path]:
 def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_name=None,
                 fraction=POWER_RANGE_FRACTION) -> dict:
     """Write ``plan_path`` as a FIT workout or course to ``output``; returns what was written."""
-    from .course import read_course
+    from .course import read_course, recorded_course_name
     from .plans import check_plan_on_course, plan_trace_for
 
     if fmt not in FORMATS:
@@ -391,7 +391,7 @@ def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_nam
         raise InputError("--power-range-fraction", str(fraction), f"must be from 0 to {MAX_POWER_RANGE_FRACTION:g} "
                          "(the step's target is the plan ± this fraction of it; wider is no target)")
     plan, summary = read_plan(plan_path)
-    course, _ = read_course(course_path)
+    course, course_meta = read_course(course_path)
     check_plan_on_course(plan, plan_path, course, course_path)
     if not summary:  # a plan by hand, or its JSON lost: say what that costs
         empties = bool(np.isfinite(plan["empty_at_m"]).any())  # read_plan made it a number or NaN
@@ -400,7 +400,8 @@ def export_plan(plan_path, course_path, fmt, output, rider_name=None, course_nam
               "rider holds is in the JSON"] if empties else [])
         if lost:
             log.warning("%s: no JSON summary beside the plan: %s", plan_path, "; ".join(lost))
-    name = plan_name(plan_path, course_path, summary, rider_name, course_name)
+    name = plan_name(plan_path, course_path, summary, rider_name, course_name or recorded_course_name(course_path,
+                                                                                                      course_meta))
     trace = plan_trace_for(plan_path, plan)
     coasts = "coasting_m" in plan and bool((pd.to_numeric(plan["coasting_m"], errors="coerce") > 0).any())
     lost = (["the course's times are linear within each segment, not the simulated race's"] if fmt == "fit-course"

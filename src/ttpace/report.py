@@ -427,8 +427,7 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
     it, its file's (WEATHER.csv)."""
     import json
 
-    from .course import course_name as name_of_course
-    from .course import read_course, read_segments
+    from .course import read_course, read_segments, recorded_course_name
     from .errors import InputError
     from .export import head_unit_files, plan_rider_name
     from .plans import check_plan_on_course, plan_trace_for, read_plan
@@ -466,7 +465,7 @@ def race_plan_figure(course_path, plan_path, segments_path=None, study_path=None
         name = read_card(rider_card).name
     else:  # the name on the card the plan was made with, else its folder's
         name = rider_name or plan_rider_name(plan_path, summary) or "rider"
-    course_name = course_name or str(course_meta.get("name") or name_of_course(course_path))
+    course_name = course_name or recorded_course_name(course_path, course_meta)
     # A plan written to p400.csv read "planned for: p400 (calm, dry road)".
     weather_name = weather_name or (str(summary["weather"] or "") if "weather" in summary else Path(plan_path).stem)
     p = summary["params"]
