@@ -5,6 +5,7 @@ import re
 
 import fitdecode
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from conftest import REPO
@@ -130,11 +131,12 @@ def test_snakemake_report_captions_give_the_numbers_of_the_config_used():
 def test_times_in_words_round_before_they_split():
     """The race-plan page's times: rounded to what is printed first, so a minute never shows 60
     seconds; a saving under 10 s keeps its tenths (0.25 s once read "saves 0 s")."""
-    from ttpace.plots import _hms
-    from ttpace.report import _m_ss, plan_check_lines
+    from ttpace.plots import race_clock
+    from ttpace.report import minutes_seconds, plan_check_lines
 
-    assert [_m_ss(x) for x in (59.4, 59.6, 119.6, 250.0, 3599.6)] == ["0:59", "1:00", "2:00", "4:10", "1:00:00.0"]
-    assert [_hms(x) for x in (59.96, 3599.96, 3661.25)] == ["1:00.0", "1:00:00.0", "1:01:01.2"]
+    assert [minutes_seconds(x) for x in (59.4, 59.6, 119.6, 250.0, 3599.6)] == ["0:59", "1:00", "2:00", "4:10",
+                                                                                 "1:00:00.0"]
+    assert [race_clock(x) for x in (59.96, 3599.96, 3661.25)] == ["1:00.0", "1:00:00.0", "1:01:01.2"]
     summary = {"hardest_effort": {"duration_s": 250.0, "ratio": 0.97}, "saved_vs_even_s": 0.25,
                "saved_vs_gradient_rule_s": 12.4}
     assert plan_check_lines(summary)[1] == "saves 0.2 s on even pacing, 12 s on a gradient rule"
@@ -149,11 +151,43 @@ def test_times_in_words_round_before_they_split():
     assert not any(line.startswith("saves") for line in plan_check_lines(summary))
 
 
+def test_climb_tops_are_climbs_not_false_flats():
+    """The ▲top marks of the race-plan page's splits: where a climb a rider paces as one ends.
+    Hand-built profiles of 1 km segments (elevation at each segment end), tops counted by eye."""
+    from ttpace.report import climb_tops
+
+    def tops(elevations_m, seg_m=1000.0):
+        e = np.asarray(elevations_m, float)
+        ends = seg_m * np.arange(1, e.size)
+        plan = {"start_m": ends - seg_m, "end_m": ends, "elevation_start_m": e[:-1], "elevation_end_m": e[1:]}
+        return climb_tops(pd.DataFrame(plan), course=None)
+
+    # 15 m over 4 km (0.4 %): the false flat that was marked; 15 m over 500 m (3 %) is a climb.
+    assert tops([0, 4, 8, 12, 15, 10, 5]) == []
+    assert tops([0, 4, 8, 12, 15, 10, 5], seg_m=125.0) == [3]
+    # A 10 m bump after a descent is no climb, though it stands 30 m above the course's lowest
+    # point (the foot is the valley before it); the climb before it is one.
+    assert tops([0, 100, 20, 30, 25]) == [0]
+    # A dip of less than min_gain_m does not end a climb: the top at 35 counts its 35 m from the
+    # bottom, not 10 m from the 5 m dip (the ramp before the dip is a top of its own). A larger
+    # dip does end it: Tokyo's rise to the lap line, 548 -> 593 m, after a top at 580 m and a
+    # dip through 560 m, counts from 548 (45 m at 2.25 %).
+    assert tops([0, 30, 25, 35]) == [0, 2]
+    assert tops([500, 580, 560, 548, 561, 593, 590]) == [0, 4]
+    # A peak lower than an earlier top counts from its own foot: 100 m down, then 50 m up at
+    # 2.5 % (a top), or 15 m up at 0.75 % (not one).
+    assert tops([0, 50, 100, 50, 0, 25, 50, 0]) == [1, 5]
+    assert tops([0, 50, 100, 50, 0, 5, 15, 0]) == [1]
+    # A plateau at the top: its last end is the top, the climb below it counted.
+    assert tops([0, 30, 60, 60, 30]) == [2]
+    # The gain must be its own: a rise of 14 m is below min_gain_m whatever the grade.
+    assert tops([0, 7, 14, 0], seg_m=100.0) == []
+
+
 def test_race_plan_power_axis_spans_a_tenth_of_the_mean_either_side(tmp_path):
     """A plan whose powers differ by a few watts must not be drawn as a cliff: the page's
     power axis shows at least ±10 % of the mean power; a plan varied more shows all of it."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from bad_inputs import make_good
 
     from ttpace.report import race_plan_figure
@@ -208,7 +242,6 @@ def test_race_plan_says_where_the_energy_runs_out_near_a_segments_end(tmp_path):
     10.0 km course (the kilometre to one decimal is the segment's end); it says the metres left.
     20 m before it the page, like the workout, gives the segment one power (no step of 20 m)."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from bad_inputs import make_good
 
     from ttpace.report import race_plan_figure
@@ -238,7 +271,6 @@ def test_race_plan_says_where_the_rider_tucks():
     when: its row says "400, tuck 500 m", a segment that empties and tucks says both, and the
     line gives the speed (20 m/s: 72 km/h)."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace.report import race_plan_page
@@ -288,7 +320,6 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
     drawn lies on it, 60 rows go in two columns and no row's font is below 8 pt (a cell whose
     text is too long for its column shrinks alone)."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace import plots
@@ -358,7 +389,6 @@ def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
     coasting and 50 s at 300 W: 275 W, 366.7 W pedalling; the climb over segment 2 is its
     split difference, the study's median beside it."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace.report import mean_power_line, race_plan_page
@@ -392,7 +422,6 @@ def test_race_plan_of_too_many_segments_is_warned_of(caplog):
     import logging
 
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace.report import TABLE_FONT_MIN_PT, race_plan_page
@@ -418,7 +447,6 @@ def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
     import logging
 
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace.report import TABLE_FONT_MIN_PT, race_plan_page
@@ -502,7 +530,6 @@ def test_profile_power_labels_do_not_run_into_each_other():
     labels ran into "484484484". None overlaps another now, drawn, and each one names the
     power of the segment under it; the first segment is labelled."""
     import matplotlib.pyplot as plt
-    import pandas as pd
     from test_simulate import make_course
 
     from ttpace.report import race_plan_page

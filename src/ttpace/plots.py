@@ -114,7 +114,8 @@ def power_duration(riders: dict):
     return fig
 
 
-def _hms(seconds):
+def race_clock(seconds):
+    """A time as a race clock shows it, to a tenth [s -> "m:ss.s" or "h:mm:ss.s"]."""
     seconds = round(float(seconds), 1)  # rounded first, so that 59.96 s reads 1:00.0, not 0:60.0
     return f"{int(seconds // 3600)}:{int(seconds % 3600 // 60):02d}:{seconds % 60:04.1f}" if seconds >= 3600 \
         else f"{int(seconds // 60)}:{seconds % 60:04.1f}"
@@ -139,7 +140,7 @@ def strategies(course, plans: dict, traces: dict, name, weather, fatigue=None):
         x = np.column_stack([plan["start_m"], plan["end_m"]]).ravel() / 1000
         y = np.repeat(plan["power_w"].to_numpy(), 2)
         t = plan["split_time_s"].iloc[-1]
-        axp.plot(x, y, color=f"C{i}", lw=1.8, label=f"{rider}: {_hms(t)}")
+        axp.plot(x, y, color=f"C{i}", lw=1.8, label=f"{rider}: {race_clock(t)}")
         tr = traces[rider]
         axe.plot(tr["distance_m"] / 1000, tr["energy"], color=f"C{i}", lw=1.2)
     axp.set_ylabel("planned power [W]")
@@ -250,13 +251,13 @@ def plan_vs_curve(course, traces: dict, rider: dict, name=""):
     for i, (label, tr) in enumerate(traces.items()):
         color = f"C{i}"
         ax_p.plot(tr["distance_m"] / 1000, tr["power_w"], color=color, lw=1.2,
-                  label=f"{label}: {_hms(tr['time_s'].iloc[-1])}")
+                  label=f"{label}: {race_clock(tr['time_s'].iloc[-1])}")
         ax_e.plot(tr["distance_m"] / 1000, tr["energy"], color=color, lw=1.2, label=label)
         d, mmp = maximal_mean_power(tr["time_s"], tr["power_w"])
         ax_r.semilogx(d, 100 * mmp / omni_pd_power(d, *curve), color=color, lw=1.2, label=label)
         h = hardest_effort(tr["time_s"], tr["power_w"], rider)
         ax_r.plot(h["duration_s"], 100 * h["ratio"], "o", color=color, ms=7)
-        ax_r.annotate(f"hardest: {_hms(h['duration_s'])} at {h['plan_w']:.0f} W\n"
+        ax_r.annotate(f"hardest: {race_clock(h['duration_s'])} at {h['plan_w']:.0f} W\n"
                       f"= {100 * h['ratio']:.1f} % of the curve's {h['curve_w']:.0f} W",
                       (h["duration_s"], 100 * h["ratio"]), textcoords="offset points", xytext=(-150, -32 - 26 * i),
                       fontsize=8, color=color, arrowprops=dict(arrowstyle="-", color=color, lw=0.6))

@@ -18,7 +18,7 @@ import pandas as pd  # noqa: E402
 
 from .course import has_headings  # noqa: E402
 from .plots import SAVE_DPI as PAGE_DPI  # noqa: E402
-from .plots import _hms  # noqa: E402
+from .plots import race_clock  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -50,24 +50,44 @@ ALONE_FRACTION_DENOMINATOR = 4
 INFO_LINE_LETTERS = 52
 
 
-def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0):
-    """Segment ends that are tops of climbs: elevation peaks with at least min_gain_m below them."""
+def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0, min_grade=0.01):
+    """Segment ends that are tops of climbs: elevation peaks at least min_gain_m [m] above the
+    climb's foot, at a mean grade of at least min_grade (a fraction) from the foot.
+
+    The foot is found walking down from the top, segment end by segment end: the lowest point
+    before the road, looking back, rises again by more than min_gain_m (a dip smaller than a
+    climb's least gain does not end the climb; a larger one does, so a climb after a valley
+    counts from that valley, not from the lowest point of the course). The grade keeps a false
+    flat off the page: 15 m over 4 km (0.4 %, a demo course's) is no climb a rider paces as one.
+    At 1 % gravity is more than half the air's resistance (90 kg, CdA 0.21 m², 40 km/h: 8.8 N
+    against 15.2 N), at 0.4 % under a quarter. Grades are between segment ends, so a climb's
+    reads lower than its steepest part: Tokyo's rise to the finish is 34 m over 1.76 km
+    (1.9 %) between the plan's segment ends."""
     e = np.concatenate([[plan["elevation_start_m"].iloc[0]], plan["elevation_end_m"].to_numpy()]) \
         if "elevation_end_m" in plan else np.interp(np.concatenate([[0], plan["end_m"]]), course["distance_m"],
                                                      course["elevation_m"])
+    at_m = np.concatenate([[plan["start_m"].iloc[0]], plan["end_m"].to_numpy(float)])
     tops = []
     for i in range(1, e.size):
         nxt = e[i + 1] if i + 1 < e.size else -np.inf
-        if e[i] >= e[i - 1] and e[i] > nxt:
-            low = e[:i].min()
-            if e[i] - low >= min_gain_m:
-                tops.append(i - 1)
+        if not (e[i] >= e[i - 1] and e[i] > nxt):
+            continue
+        foot = i
+        for k in range(i - 1, -1, -1):
+            if e[k] > e[foot] + min_gain_m:
+                break
+            if e[k] < e[foot]:
+                foot = k
+        gain_m = e[i] - e[foot]
+        if gain_m >= min_gain_m and gain_m >= min_grade * (at_m[i] - at_m[foot]):
+            tops.append(i - 1)
     return tops
 
 
-def _m_ss(seconds):
+def minutes_seconds(seconds):
+    """A duration to the whole second [s -> "m:ss", or the race clock from an hour]."""
     whole = round(seconds)  # rounded first: 119.6 s reads 2:00, not 1:60, and 3599.6 s 1:00:00.0
-    return f"{whole // 60}:{whole % 60:02d}" if whole < 3600 else _hms(whole)
+    return f"{whole // 60}:{whole % 60:02d}" if whole < 3600 else race_clock(whole)
 
 
 def _saved_s(seconds):
@@ -85,17 +105,18 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
     h = summary.get("hardest_effort")
     lines = []
     if h:
-        d = _m_ss(h["duration_s"])
+        d = minutes_seconds(h["duration_s"])
         lines.append(f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
                      + (f" ({h['plan_w']:.0f} W)" if h.get("plan_w") is not None else "")
                      + ("" if summary.get("within_curve", True) else " (beyond your curve!)"))
     rec = summary.get("against_record")
     if rec:  # the curve is a fit: the rider's own bests say where it is more than the model's word
-        d = _m_ss(rec["duration_s"])
+        d = minutes_seconds(rec["duration_s"])
         lines.append(f"on record: {d} at {rec['ratio'] * 100:.1f} % of your best {d} ({rec['recorded_w']:.0f} W)"
                      + ("" if rec.get("within", True) else " (above it!)"))
         if h and h["duration_s"] > rec["longest_recorded_s"]:
-            lines.append(f"past {_m_ss(rec['longest_recorded_s'])}, your longest on record, the curve extrapolates")
+            lines.append(f"past {minutes_seconds(rec['longest_recorded_s'])}, your longest on record, "
+                         "the curve extrapolates")
     if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
@@ -148,15 +169,15 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
                           wspace=0.25,
                           top=PAGE_TOP - TITLE_LINE_FRACTION * title_lines - 0.03, bottom=PAGE_BOTTOM,
                           left=0.09, right=0.91)
-    rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {_hms(miss['p5_s'])} " \
-          f"to {_hms(miss['p95_s'])} (5-95 %)" if miss else ""
+    rng = f"\nif each target is missed by {miss.get('sd_fraction', 0) * 100:.0f} % (sd): {race_clock(miss['p5_s'])} " \
+          f"to {race_clock(miss['p95_s'])} (5-95 %)" if miss else ""
     wind = weather_spec.get("wind_speed_mps", 0)
     weather_text = (f"wind {wind:g} m/s from {weather_spec.get('wind_from_deg', 0):g}°" if wind else "calm") + \
         (", wet road" if weather_spec.get("rain") else ", dry road")
     # "calm (calm, dry road)" says calm twice: the scenario's name only where it adds something.
     planned_for = weather_text if not weather_name or weather_name == weather_text.split(",")[0] \
         else f"{weather_name} ({weather_text})"
-    fig.suptitle(f"{rider_name} — {course_name}\nexpected {_hms(t_finish)}{rng}\n"
+    fig.suptitle(f"{rider_name} — {course_name}\nexpected {race_clock(t_finish)}{rng}\n"
                  f"planned for: {planned_for}", fontsize=13, fontweight="bold", y=PAGE_TOP)
     ax_map = fig.add_subplot(gs[0, 0])
     if np.isfinite(course["east_m"]).all():
@@ -189,8 +210,8 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         a, b = miss["stretch_m"]
         ends, splits = np.r_[plan["start_m"].iloc[0], plan["end_m"]], np.r_[0.0, plan["split_time_s"]]
         planned_s = float(np.interp(b, ends, splits) - np.interp(a, ends, splits))  # the stretch ends at segment ends
-        lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {_hms(planned_s)} "
-                     f"({_hms(miss['stretch_median_s'])} missing targets)")
+        lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {race_clock(planned_s)} "
+                     f"({race_clock(miss['stretch_median_s'])} missing targets)")
         if miss["p5_s"] > t_finish:
             # The title's range lies wholly above the expected time (Dygert's flat demo plan:
             # 57:01.1 expected, 57:02.4 to 57:07.9): why, in words.
@@ -266,7 +287,7 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         return text
 
     rows = [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}", power_text(r),
-             _hms(r.split_time_s) + (" ▲top" if i in tops else "")]
+             race_clock(r.split_time_s) + (" ▲top" if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
     table_gs = gs[2, :].subgridspec(1, columns, wspace=0.04)
     small = []  # (font [pt], text, segment) of every text too small to read
