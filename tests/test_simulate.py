@@ -235,6 +235,46 @@ def test_one_thread_and_two_give_the_same_bits():
     np.testing.assert_array_equal(one.min_energy, two.min_energy)
 
 
+def test_block_size_changes_no_bit(monkeypatch):
+    """Blocks of 256, 700 and 1,024 strategies (simulate.block_size picks by the batch) give
+    the same bits: a block picks which copy of the fast loop runs (with the crosswind's square
+    root or not, with the coasting terms or not), never what a strategy computes. Wind,
+    corners, and descents steep enough to coast on (checked: else the coasting copy is not
+    exercised)."""
+    from ttpace import simulate as sim
+
+    course = make_course(4000, lambda d: 60 * np.sin(d / 500), heading=lambda d: (d / 12) % 360,
+                         radius=lambda d: np.where(d % 800 < 20, 25.0, np.inf))
+    segs = pd.DataFrame({"segment_id": [1, 2], "start_m": [0.0, 1700.0], "end_m": [1700.0, 4000.0]})
+    model = RaceModel(course, segs, RIDER, ph.ModelParams(wind_speed_mps=5, wind_from_deg=60, mass_kg=75.0))
+    p = np.random.default_rng(11).uniform(150, 650, (2100, 2))
+    runs = []
+    for size in (256, 700, 1024):
+        monkeypatch.setattr(sim, "BLOCK_MIN", size)
+        monkeypatch.setattr(sim, "BLOCK_MAX", size)
+        assert sim.block_size(p.shape[0], 2) == size
+        runs.append(model.simulate(p, splits=True))
+    assert np.all(runs[0].coasting_m > 0)
+    for r in runs[1:]:
+        for name in ("finish_time_s", "split_times_s", "min_energy", "coasting_m", "work_j"):
+            np.testing.assert_array_equal(getattr(r, name), getattr(runs[0], name), err_msg=name)
+
+
+def test_block_size_keeps_every_thread_busy():
+    """Large blocks for large batches, but each thread gets BLOCKS_PER_THREAD blocks while
+    blocks stay at BLOCK_MIN or more: 1,000 strategies in one block of 1,024 would leave a
+    thread idle."""
+    from ttpace.simulate import BLOCK_MAX, BLOCK_MIN, BLOCKS_PER_THREAD, block_size
+
+    assert (BLOCK_MIN, BLOCK_MAX, BLOCKS_PER_THREAD) == (256, 1024, 4)  # the numbers below
+    assert block_size(10_000, 2) == 1024  # 10 blocks, 5 a thread
+    assert block_size(100_000, 2) == 1024
+    assert block_size(3_000, 2) == 375  # 8 blocks, 4 a thread
+    assert block_size(1_000, 2) == 256  # 4 blocks: smaller ones cost more than an idle share
+    assert block_size(1, 2) == block_size(100, 8) == 256
+    assert block_size(3_000, 1) == 750
+
+
 def test_read_only_inputs_race_on_the_kernels_one_compiled_type(tmp_path):
     """A plan read back with pandas (read-only arrays under its copy-on-write) or a
     broadcast power races as the same array as a fresh one: numba types a read-only array

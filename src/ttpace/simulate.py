@@ -96,8 +96,17 @@ from .errors import InputError
 
 log = logging.getLogger(__name__)
 
-#: Strategies per block of the kernel: small enough that a block's state stays in cache.
-BLOCK = 256
+#: Fewest and most strategies in a block of the kernel (:func:`block_size`). A block's state
+#: stays in cache either way (1,024 strategies: 20 arrays, 160 KiB, against a core's L2 of 512
+#: KiB to 1 MiB); a larger block shares the kernel's work of each cell (the calls of the
+#: loops over strategies, the scans of the flags) among more strategies: on the benchmark's
+#: batch (Tokyo, 10,000 strategies, two threads) 1,024 raced 1.06-1.09x as fast as 256, the
+#: same numbers bit for bit (BENCHMARKS.md, fifteenth round).
+BLOCK_MIN, BLOCK_MAX = 256, 1024
+#: Blocks a thread gets at least, where blocks of BLOCK_MIN or more allow it: large blocks in
+#: a small batch would leave a thread idle (1,500 strategies in blocks of 1,024: one thread
+#: races 1,024, the other 476).
+BLOCKS_PER_THREAD = 4
 #: Columns of the per-cell array.
 C_H, C_K, C_COS, C_SIN, C_FGR, C_CAP, C_NEXT2, C_B2, C_ENTRY = range(9)
 N_COLS = 9
@@ -248,21 +257,26 @@ def _hold(e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vma
 
 @numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2,
-              x0, x1, v_stall, tol):
+              x0, x1, v_stall, tol, first):
     """Cross [x0, x1] of a cell with adaptive steps; returns (v, dt, e, work, coast_m, stalled).
 
     The step size follows the error estimate (``h_ctrl``); a step cut short to land where
-    the energy runs out, or where the speed reaches the stall speed, does not shrink it."""
+    the energy runs out, or where the speed reaches the stall speed, does not shrink it.
+    ``first``: (known, then :func:`_step`'s results over all of [x0, x1] from v): where the
+    caller has taken that step already (and found no hold at the top pedalling speed), it is
+    this path's first step too, not taken again (the same numbers: a step across the top
+    pedalling speed, the commonest reason for this path, then costs one step less)."""
     x = x0
     t = 0.0
     work = 0.0
     coast = 0.0
     h_ctrl = x1 - x0
     h_try = h_ctrl
+    known = first[0]
     for _ in range(1_000_000):
         if x >= x1:
             break
-        if v == vmax:
+        if v == vmax and not known:
             held, dt, e, w, c, xe = _hold(e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, eta, vmax,
                                           h_cell, cap, next2, b2, x, x1)
             if held:
@@ -274,9 +288,14 @@ def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, e
         h_try = min(h_try, x1 - x)
         xe = x1 if h_try >= x1 - x else x + h_try
         h = xe - x
-        v1, dt, e1, w, c, err, e_raw, stiff = _step(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi,
-                                                    eta, vmax, h, _bound(x + 0.5 * h, h_cell, cap, next2, b2),
-                                                    _bound(xe, h_cell, cap, next2, b2), v_stall)
+        if known:
+            known = False
+            _, v1, dt, e1, w, c, err, e_raw, stiff = first
+        else:
+            v1, dt, e1, w, c, err, e_raw, stiff = _step(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr,
+                                                        inv_mi, eta, vmax, h, _bound(x + 0.5 * h, h_cell, cap, next2,
+                                                                                     b2),
+                                                        _bound(xe, h_cell, cap, next2, b2), v_stall)
         err = err / v1
         if (err > tol or stiff) and h > _MIN_STEP_M:
             h_ctrl = h * max(0.1, min(0.5 if stiff else 1.0, 0.8 * math.sqrt(tol / err)))
@@ -373,9 +392,9 @@ def _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, first, 
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0, rl0, p_exh, k, tuck,
-              fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol, flagged, idx, cn, cx, cv, ct, ce,
-              cw, cc, cp, crc, crl, cwa, cwc2, cdead):
+def _substeps(lv, linv, lt, le, lw, lc, ls, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0, rl0, p_exh, k,
+              tuck, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol, flagged, idx, cn, cx, cv, ct,
+              ce, cw, cc, cp, crc, crl, cwa, cwc2, cdead):
     """Redo the flagged steps of [x0, x1] whose only trouble is the error estimate (or
     stiffness) in equal substeps, vectorised over those strategies; returns how many are
     left for the adaptive path, each from ``pos``, where its first failing substep starts,
@@ -387,7 +406,10 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
 
     The number of substeps of a strategy is its own (from its error estimate, which falls
     as h²), so a strategy's path does not depend on the others of its block. Every
-    substep must pass the same tests as a step of the fast path."""
+    substep must pass the same tests as a step of the fast path. A step these cannot
+    mend (a switch inside it, or too many substeps needed) goes to the adaptive path here,
+    which starts from this step (:func:`_adaptive`'s ``first``), unless the rider has stalled
+    already or held the top pedalling speed part of the way (the kernel's own pass does those)."""
     h = x1 - x0
     b_mid = _bound(x0 + 0.5 * h, h_cell, cap, next2, b2)
     b_end = _bound(x1, h_cell, cap, next2, b2)
@@ -408,6 +430,7 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
         wc = cross * (ch * we[j] - sh * wn[j])
         v0 = lv[j]
         e0 = le[j]
+        held = False
         if v0 == vmax:
             held, dt, e1, w, cst, xe = _hold(e0, ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa, wc * wc, fgr,
                                              inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1)
@@ -420,11 +443,23 @@ def _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, 
                 continue
         v1, dt, e1, w, cst, err, e_raw, stiff = _step(v0, e0, ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa,
                                                       wc * wc, fgr, inv_mi, eta, vmax, h, b_mid, b_end, v_stall)
-        if ((e0 > 0.0) & (e_raw < 0.0)) | (v1 <= v_stall) | ((v0 <= vmax) != (v1 <= vmax)) | (v0 == vmax):
-            continue  # a switch inside the step: the adaptive path finds where
-        # The error estimate falls as h², the stiffness ratio as h: 1.2 for a margin.
-        n_sub = 1.2 * max(math.sqrt(err / (tol * v1)), 2.0 if stiff else 0.0)
-        if n_sub > 16.0:
+        # A switch inside the step (the adaptive path finds where), else the number of
+        # substeps: the error estimate falls as h², the stiffness ratio as h (1.2 for a margin).
+        switch = ((e0 > 0.0) & (e_raw < 0.0)) | (v1 <= v_stall) | ((v0 <= vmax) != (v1 <= vmax)) | (v0 == vmax)
+        n_sub = 0.0 if switch else 1.2 * max(math.sqrt(err / (tol * v1)), 2.0 if stiff else 0.0)
+        if switch or n_sub > 16.0:
+            if not (ls[j] or held):
+                va, dt, e1, w, cst, dead = _adaptive(v0, e0, ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa,
+                                                     wc * wc, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
+                                                     v_stall, tol, (True, v1, dt, e1, w, cst, err, e_raw, stiff))
+                lv[j] = va
+                linv[j] = 1.0 / va
+                lt[j] += dt
+                le[j] = e1
+                lw[j] += w
+                lc[j] += cst
+                ls[j] = dead
+                flag[j] = False
             continue
         n_i = max(2, int(math.ceil(n_sub)))
         nmax = max(nmax, n_i)
@@ -544,8 +579,8 @@ def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0
                 nflag = _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, i == 0, step, False, False)
             nf = 0
             if nflag > 0:
-                nflag, nf = _substeps(lv, linv, lt, le, lw, lc, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross, rc0,
-                                      rl0, p_exh, k, tuck, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
+                nflag, nf = _substeps(lv, linv, lt, le, lw, lc, ls, flag, pos, ps, rcs, rls, wn, we, m, ch, sh, cross,
+                                      rc0, rl0, p_exh, k, tuck, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
                                       v_stall, tol, flagged, idx, cn, cx, cv, ct, ce, cw, cc, cp, crc, crl, cwa, cwc2,
                                       cdead)
             if nflag > 0:
@@ -559,7 +594,8 @@ def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0
                             continue
                         v1, dt, e1, w, cst, dead = _adaptive(lv[j], le[j], ps[j], rcs[j], rls[j], rc0, rl0,
                                                              p_exh, k, tuck, wa, wc * wc, fgr, inv_mi, eta,
-                                                             vmax, h_cell, cap, next2, b2, pos[j], x1, v_stall, tol)
+                                                             vmax, h_cell, cap, next2, b2, pos[j], x1, v_stall, tol,
+                                                             (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False))
                         lv[j] = v1
                         linv[j] = 1.0 / v1
                         lt[j] += dt
@@ -582,7 +618,7 @@ def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
 def _advance(v, t, e, e_min, work, coast, stalled, power, rc, rl, rc0, rl0, wind_n, wind_e, p_exh, cell_seg, cells,
-             tuck, cross, inv_mi, eta, vmax, v_stall, tol, substeps, splits, seg_end_cell, record):
+             tuck, cross, inv_mi, eta, vmax, v_stall, tol, substeps, splits, seg_end_cell, record, block):
     """Advance n strategies over the cells given; the state arrays are updated in place.
 
     power, rc, rl: (segments, n), row = segment of the cell (cell_seg). cells: (cells, N_COLS).
@@ -590,14 +626,15 @@ def _advance(v, t, e, e_min, work, coast, stalled, power, rc, rl, rc0, rl0, wind
     the crosswind in the drag (apparent wind), 0 only the along-road part (the paper).
     splits: (segments, n) or (0, n); seg_end_cell[s] is the last cell of segment s, where its
     split is taken. record: (cells, 5) to record strategy 0 at every cell end, or (0, 5).
-    The state of a block of strategies is copied to fresh local arrays first: with no
-    possible aliasing between them, the inner loop over strategies vectorises.
+    block: strategies a block (:func:`block_size`). The state of a block of strategies is
+    copied to fresh local arrays first: with no possible aliasing between them, the inner loop
+    over strategies vectorises.
     """
     n = v.size
-    nblocks = (n + BLOCK - 1) // BLOCK
+    nblocks = (n + block - 1) // block
     for b in numba.prange(nblocks):
-        j0 = b * BLOCK
-        m = min(n, j0 + BLOCK) - j0
+        j0 = b * block
+        m = min(n, j0 + block) - j0
         lv = v[j0:j0 + m].copy()
         lt = t[j0:j0 + m].copy()
         le = e[j0:j0 + m].copy()
@@ -667,6 +704,13 @@ def _say_first_compile():
     if cache is not None and not os.path.exists(cache):
         print("ttpace: compiling the race simulator for this machine (once: about a minute; cached after)",
               file=sys.stderr, flush=True)
+
+
+def block_size(n, threads):
+    """Strategies a block of the kernel for a batch of n on that many threads: as large as
+    :data:`BLOCK_MAX` allows while each thread gets :data:`BLOCKS_PER_THREAD` blocks, never
+    under :data:`BLOCK_MIN`. Which block a strategy is in changes none of its numbers."""
+    return int(min(BLOCK_MAX, max(BLOCK_MIN, -(-n // (BLOCKS_PER_THREAD * max(threads, 1))))))
 
 
 def _kernel_array(a):
@@ -867,7 +911,8 @@ class RaceModel:
                  float(self.exhausted_power_w), self.cell_seg[c0:c1] - first_segment,
                  _kernel_array(self.cells[c0:c1]), phys.tuck_cda_factor, 1.0 if phys.apparent_wind else 0.0,
                  self.inv_mi, self.eta, phys.max_pedalling_speed_mps, p.stall_speed_mps, p.step_tolerance,
-                 p.substeps, split_arr, self.seg_end_cell[first_segment:last_segment] - c0, rec)
+                 p.substeps, split_arr, self.seg_end_cell[first_segment:last_segment] - c0, rec,
+                 block_size(state.v.size, numba.get_num_threads()))
         if splits is not None:
             splits[:, first_segment:last_segment] = split_arr.T
         return state
