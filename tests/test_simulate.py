@@ -270,7 +270,7 @@ def test_block_size_keeps_every_thread_busy():
     assert block_size(10_000, 2) == 1024  # 10 blocks, 5 a thread
     assert block_size(100_000, 2) == 1024
     assert block_size(3_000, 2) == 375  # 8 blocks, 4 a thread
-    assert block_size(1_000, 2) == 256  # 4 blocks: smaller ones cost more than an idle share
+    assert block_size(1_000, 2) == 256  # 4 blocks, not 8 of 125: smaller blocks cost more (128: 0.79x)
     assert block_size(1, 2) == block_size(100, 8) == 256
     assert block_size(3_000, 1) == 750
 
