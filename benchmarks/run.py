@@ -232,6 +232,10 @@ def main():
     args = ap.parse_args()
     if args.memory_child:
         return memory_child(args.shared)
+    if course_file(args.shared).parent == REPO / "data" / "tracks":
+        # Said, not only named in each row: the flat demo course (no climbs, no coasting) races faster.
+        print(f"benchmarks: no {Path(args.shared) / 'courses' / 'tokyo2020-men-itt.gpx'}: every row races the "
+              "synthetic flat demo course, not the Tokyo course the targets are for (--shared DIR)", file=sys.stderr)
     rows = []
     only = args.only.split(",")
     if "course" in only:
