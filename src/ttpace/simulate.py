@@ -349,6 +349,19 @@ def _adaptive(v, e, p, rc, rl, rc0, rl0, p_exh, k, tuck, wa, wc2, fgr, inv_mi, e
     return v, t, e, work, coast, False
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _store_adaptive(lv, linv, lt, le, lw, lc, ls, j, result):
+    """Strategy j's state after :func:`_adaptive`'s ``result`` (v, dt, e, work, coast_m, stalled)."""
+    v1, dt, e1, w, cst, dead = result
+    lv[j] = v1
+    linv[j] = 1.0 / v1
+    lt[j] += dt
+    le[j] = e1
+    lw[j] += w
+    lc[j] += cst
+    ls[j] = dead
+
+
 @numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
 def _fast_steps(lv, linv, lt, le, lw, lc, flag, ps, rcs, rls, wn, we, m, first, step, crosswind, may_coast):
     """One step of m strategies over block-local arrays; returns how many are flagged.
@@ -449,16 +462,10 @@ def _substeps(lv, linv, lt, le, lw, lc, ls, flag, pos, ps, rcs, rls, wn, we, m, 
         n_sub = 0.0 if switch else 1.2 * max(math.sqrt(err / (tol * v1)), 2.0 if stiff else 0.0)
         if switch or n_sub > 16.0:
             if not (ls[j] or held):
-                va, dt, e1, w, cst, dead = _adaptive(v0, e0, ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa,
-                                                     wc * wc, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1,
-                                                     v_stall, tol, (True, v1, dt, e1, w, cst, err, e_raw, stiff))
-                lv[j] = va
-                linv[j] = 1.0 / va
-                lt[j] += dt
-                le[j] = e1
-                lw[j] += w
-                lc[j] += cst
-                ls[j] = dead
+                _store_adaptive(lv, linv, lt, le, lw, lc, ls, j,
+                                _adaptive(v0, e0, ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa, wc * wc, fgr,
+                                          inv_mi, eta, vmax, h_cell, cap, next2, b2, x0, x1, v_stall, tol,
+                                          (True, v1, dt, e1, w, cst, err, e_raw, stiff)))
                 flag[j] = False
             continue
         n_i = max(2, int(math.ceil(n_sub)))
@@ -592,17 +599,10 @@ def _race_block(lv, lt, le, lemin, lw, lc, ls, wn, we, power, rc, rl, j0, b, rc0
                         if ls[j]:  # stalled already: no more care needed, finish at the stall speed
                             lt[j] += (x1 - pos[j]) / v_stall
                             continue
-                        v1, dt, e1, w, cst, dead = _adaptive(lv[j], le[j], ps[j], rcs[j], rls[j], rc0, rl0,
-                                                             p_exh, k, tuck, wa, wc * wc, fgr, inv_mi, eta,
-                                                             vmax, h_cell, cap, next2, b2, pos[j], x1, v_stall, tol,
-                                                             (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False))
-                        lv[j] = v1
-                        linv[j] = 1.0 / v1
-                        lt[j] += dt
-                        le[j] = e1
-                        lw[j] += w
-                        lc[j] += cst
-                        ls[j] = dead
+                        _store_adaptive(lv, linv, lt, le, lw, lc, ls, j,
+                                        _adaptive(lv[j], le[j], ps[j], rcs[j], rls[j], rc0, rl0, p_exh, k, tuck, wa,
+                                                  wc * wc, fgr, inv_mi, eta, vmax, h_cell, cap, next2, b2, pos[j], x1,
+                                                  v_stall, tol, (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)))
         for j in range(m):
             lemin[j] = min(lemin[j], le[j])
         if want_splits and seg_end_cell[s] == c:
