@@ -37,6 +37,7 @@ weather:
 optimizer:
   method: best
   seed: 2229048
+  laps: same
   levels: {count: 10, low_cp_fraction: 0.8, high_cp_fraction: 1.35, power_w: null}
   tree: {n: 1000, k: 10}
 

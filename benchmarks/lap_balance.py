@@ -1,16 +1,19 @@
 #!/usr/bin/env python3
-"""Why the two laps of Tokyo's default plan differ: each suspected cause, re-optimised.
+"""Why the two laps of Tokyo's plans differ: each suspected cause, re-optimised.
 
     python benchmarks/lap_balance.py [--shared ../shared/data]
 
 Issue 12 asks that the two laps of the Tokyo 2020 men's course (Ganna, calm, realistic
 physics, the default ``curve`` fatigue model and optimiser) differ by at most 1 % in time
-and mean power. This script makes the default plan and, one change at a time, the plan of
-each variant below, and prints each plan's lap 2 against lap 1 (``ttpace.plans.lap_table``:
-mean power with the zeros of coasting; lap 1 includes the standing start) and the mean power
-from 2 km into each lap (the start's acceleration left out):
+and mean power. This script makes the default plan (the same targets every lap,
+``optimizer.laps: same``) and, one change at a time, the plan of each variant below, and
+prints each plan's lap 2 against lap 1 (``ttpace.plans.lap_table``: mean power with the zeros
+of coasting; lap 1 includes the standing start) and the mean power from 2 km into each lap
+(the start's acceleration left out):
 
-- ``default``: as the pipeline makes it;
+- ``default``: as the pipeline makes it, the same targets every lap;
+- ``free laps``: each lap its own targets (``optimizer.laps: free``), the model's optimum;
+  every variant below is of this one;
 - ``flying start``: 13 m/s at the line instead of the standing start;
 - ``20 levels``: twice the default power levels;
 - ``no recovery``: the curve model with no recovery below P0;
@@ -20,6 +23,9 @@ from 2 km into each lap (the start's acceleration left out):
   linear variants bracket the default's recovery (the first recovers as much or more at
   every E, the second less wherever E is below 0.5), so together they separate the
   form of the recovery from its amount.
+
+A second table races the default plan and the free plan with each recovery: what the free
+plan's early spending costs if the recovery is not what the model says.
 
 The variants of the fatigue model are the curve model's rates with its recovery term
 replaced, for this measurement only (the same rates in the plan and in its check). Uses the
@@ -40,8 +46,8 @@ sys.path.insert(0, str(REPO / "src"))
 from ttpace import fatigue  # noqa: E402
 from ttpace import physics as ph  # noqa: E402
 from ttpace.config import OptimizerConfig  # noqa: E402
-from ttpace.course import build_course  # noqa: E402
-from ttpace.plans import lap_starts_m, lap_table, make_plan  # noqa: E402
+from ttpace.course import build_course, lap_starts_m  # noqa: E402
+from ttpace.plans import lap_table, make_plan  # noqa: E402
 from ttpace.rider import fit_rider, read_card  # noqa: E402
 from ttpace.simulate import RaceModel  # noqa: E402
 
@@ -87,14 +93,16 @@ def main(argv=None):
     card = read_card(REPO / "data/riders/ganna.yaml")
     starts = lap_starts_m(course)
     default = OptimizerConfig()
+    free = default.model_copy(update={"laps": "free"})
     variants = {
         "default": ({}, "skiba", default),
-        "flying start": ({"start_speed_mps": FLYING_START_MPS}, "skiba", default),
-        "20 levels": ({}, "skiba", default.model_copy(update={"levels": default.levels.model_copy(
-            update={"count": 2 * default.levels.count})})),
-        "no recovery": ({}, "none", default),
-        "linear recovery": ({}, "linear", default),
-        "linear recovery, half rate": ({}, "linear_half", default),
+        "free laps": ({}, "skiba", free),
+        "flying start": ({"start_speed_mps": FLYING_START_MPS}, "skiba", free),
+        "20 levels": ({}, "skiba", free.model_copy(update={"levels": free.levels.model_copy(
+            update={"count": 2 * free.levels.count})})),
+        "no recovery": ({}, "none", free),
+        "linear recovery": ({}, "linear", free),
+        "linear recovery, half rate": ({}, "linear_half", free),
     }
     print("| variant | finish [s] | lap 1 [s] | lap 2 [s] | time, lap 2 vs 1 | power, lap 2 vs 1 | "
           "power from 2 km into each lap, lap 2 vs 1 | raced in the default model [s] | "
@@ -102,14 +110,16 @@ def main(argv=None):
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     reference = RaceModel(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve"), card)
     default_time_s = None
+    plans = {}
     for name, (params, recovery, opt) in variants.items():
         model_class = type("Model", (RecoveryVariant,), {"recovery": recovery})
         model = model_class(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve", **params), card)
         plan, trace, summary = make_plan(model, opt, {})
+        plans[name] = plan["power_w"].to_numpy(float)
         laps = lap_table(trace, starts)
         ends = list(starts[1:]) + [float(trace["distance_m"].iloc[-1])]
         settled = [settled_power_w(trace, a, b) for a, b in zip(starts, ends)]
-        there = reference.trace(plan["power_w"].to_numpy(float))
+        there = reference.trace(plans[name])
         there_s = float(there["time_s"].iloc[-1])
         default_time_s = there_s if default_time_s is None else default_time_s  # the first variant's
         laps_there = lap_table(there, starts)
@@ -118,6 +128,15 @@ def main(argv=None):
               f"{laps['power_vs_lap_1'].iloc[1]:+.2%} | {settled[1] / settled[0] - 1:+.2%} | "
               f"{there_s:,.1f} ({there_s - default_time_s:+.1f}) | {laps_there['time_vs_lap_1'].iloc[1]:+.2%}, "
               f"{laps_there['power_vs_lap_1'].iloc[1]:+.2%} |", flush=True)
+    print()
+    print("| raced with | default plan [s] | free-laps plan [s] | default minus free [s] |")
+    print("| --- | --- | --- | --- |")
+    for label, recovery in (("the default recovery", "skiba"), ("no recovery", "none"),
+                            ("linear recovery", "linear"), ("linear recovery, half rate", "linear_half")):
+        model = type("Model", (RecoveryVariant,), {"recovery": recovery})(
+            course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve"), card)
+        same_s, free_s = model.simulate(np.vstack([plans["default"], plans["free laps"]])).finish_time_s
+        print(f"| {label} | {same_s:,.1f} | {free_s:,.1f} | {same_s - free_s:+.1f} |", flush=True)
 
 
 if __name__ == "__main__":

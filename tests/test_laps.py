@@ -1,10 +1,13 @@
 """Laps of a lap course: found from the track, and each lap's time, work and power."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from ttpace.plans import lap_starts_m, lap_table
+from ttpace.course import lap_starts_m
+from ttpace.plans import lap_table
 
 
 def figure_eight(loop_m, loops, step_m=10.0):
@@ -102,3 +105,157 @@ def test_cli_laps_sum_to_the_plan_and_refuse_bad_lap_starts(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("ttpace: error: --lap-starts: 0,99999:")
     assert not bad.with_suffix(".csv").exists() and not bad.with_suffix(".md").exists()
+
+
+# ------------------------------------------------------- the same targets every lap
+
+
+def circuit(lap_m, laps, elevation, step_m=10.0, leave_after_m=None):
+    """A gridded course of ``laps`` laps of a circle of circumference ``lap_m``, elevation a
+    function of the distance into the lap. ``leave_after_m``: past this distance the road runs
+    straight on (tangent to the circle), away from the laps: a finish up another road."""
+    d = np.arange(0.0, laps * lap_m + 1e-9, step_m)
+    r = lap_m / (2 * np.pi)
+    a = d / r
+    east, north = r * np.sin(a), r * (1 - np.cos(a))
+    if leave_after_m is not None:
+        a0 = leave_after_m / r
+        off = d > leave_after_m
+        east = np.where(off, r * np.sin(a0) + np.cos(a0) * (d - leave_after_m), east)
+        north = np.where(off, r * (1 - np.cos(a0)) + np.sin(a0) * (d - leave_after_m), north)
+    e = elevation(np.mod(d, lap_m))
+    return pd.DataFrame({"distance_m": d, "elevation_m": e, "east_m": east, "north_m": north,
+                         "slope_rad": np.arctan(np.gradient(e, d)), "heading_deg": 0.0, "radius_m": np.inf})
+
+
+def hills(d):
+    """Two hills on a 4 km lap whose line is part-way up the first, at no extremum of elevation or slope."""
+    x = 2 * np.pi * (d + 700.0) / 4000
+    return 30 * np.sin(x) + 12 * np.sin(3 * x)
+
+
+def test_every_lap_is_cut_like_the_first():
+    from ttpace.course import CourseSettings, lap_segment_groups, segment_boundaries, segment_table
+
+    settings = CourseSettings(min_segment_length_m=400.0)
+    course = circuit(4000.0, 3, hills)
+    segs = segment_table(course, settings)
+    lap = course.iloc[:401]  # the first lap alone, cut as a course of its own
+    first = lap["distance_m"].to_numpy()[segment_boundaries(lap["distance_m"], lap["elevation_m"],
+                                                           lap["slope_rad"].to_numpy(), 400.0, settings.slope_k)]
+    n = first.size - 1
+    assert n >= 4 and len(segs) == 3 * n
+    for k in range(3):  # each lap: the first lap's boundaries, a lap on, to the grid point
+        assert segs["start_m"].iloc[k * n:(k + 1) * n].to_numpy() == pytest.approx(first[:-1] + 4000.0 * k)
+    assert lap_segment_groups(course, segs).tolist() == list(range(n)) * 3
+    # Cut as one course, a segment spans each lap line (no extremum there), so lap 2 is not cut like lap 1.
+    free = segment_boundaries(course["distance_m"], course["elevation_m"], course["slope_rad"].to_numpy(), 400.0,
+                              settings.slope_k)
+    assert not np.isin([400, 800], free).any()
+
+
+def test_a_lap_that_leaves_the_road_or_climbs_otherwise_keeps_its_own_targets():
+    from ttpace.course import CourseSettings, lap_segment_groups, segment_table
+
+    settings = CourseSettings(min_segment_length_m=400.0)
+    left = circuit(4000.0, 2, hills, leave_after_m=6000.0)  # lap 2 turns off the circuit 2 km in
+    segs = segment_table(left, settings)
+    groups = lap_segment_groups(left, segs)
+    lap2 = segs["start_m"].to_numpy() >= 4000.0
+    on_road = lap2 & (segs["end_m"].to_numpy() <= 6000.0)
+    assert on_road.any() and (lap2 & ~on_road).any()
+    n1 = int((~lap2).sum())
+    assert (groups[on_road] < n1).all()  # repeats of lap 1's segments
+    assert (groups[lap2 & ~on_road] >= n1).all() and np.unique(groups).size == len(segs) - on_road.sum()
+    # The same road but a steeper lap 2 (its hills 1.1 times as high: grades of 2-6 %, off by
+    # 0.2-0.6 %): a segment of lap 2 shares its target with lap 1's if, and only if, its grade is
+    # within LAP_GRADE_TOLERANCE (0.5 %) of its twin's.
+    steeper = circuit(4000.0, 2, hills)
+    steeper.loc[steeper["distance_m"] > 4000.0, "elevation_m"] *= 1.1
+    steeper["slope_rad"] = np.arctan(np.gradient(steeper["elevation_m"], steeper["distance_m"]))
+    segs = segment_table(steeper, settings)
+    groups = lap_segment_groups(steeper, segs)
+    grade = segs["mean_grade"].to_numpy()
+    n1 = int((segs["end_m"].to_numpy() <= 4000.0).sum())
+    assert len(segs) == 2 * n1
+    tied = groups[n1:] == np.arange(n1)
+    assert tied.tolist() == (np.abs(grade[n1:] - grade[:n1]) <= 0.005).tolist() and 0 < tied.sum() < n1
+
+
+def _circuit_model(laps, params=None):
+    from ttpace import physics as ph
+    from ttpace.course import CourseSettings, segment_table
+    from ttpace.simulate import RaceModel
+
+    course = circuit(3000.0, laps, lambda d: 25 * np.sin(2 * np.pi * d / 3000))
+    segs = segment_table(course, CourseSettings(min_segment_length_m=600.0))
+    rider = {"cp_w": 420.0, "w_prime_j": 22000.0, "pmax_w": 1200.0, "a_w": 25.0}
+    return RaceModel(course, segs, rider, params or ph.ModelParams(mass_kg=75.0)), segs
+
+
+def test_the_same_targets_every_lap_against_brute_force():
+    """Two laps of a 3 km circuit with one hill, cut in 4 segments a lap. The plan of the same
+    targets every lap gives each segment its twin's power, is no slower than the best of every
+    combination of 5 levels for the 4 targets of a lap (brute force over 625 plans raced on both
+    laps; the refinement is continuous, so it can reach the best of them: a local optimum slower
+    than it fails here), and no faster than the free plan it records (the same
+    targets are one plan among the free ones; here the free plan spends early, 0.3 s faster)."""
+    from ttpace.optimize import best_plan, power_levels
+
+    model, segs = _circuit_model(2)
+    n = len(segs) // 2
+    assert len(segs) == 2 * n and n >= 2
+    levels = power_levels(model.cp_w, 5, 0.85, 1.3)
+    plan = best_plan(model, levels)
+    assert plan.power_w[:n].tolist() == plan.power_w[n:].tolist()
+    grids = np.meshgrid(*[levels] * n, indexing="ij")
+    lap_plans = np.stack([g.ravel() for g in grids], axis=1)
+    brute_s = model.simulate(np.hstack([lap_plans, lap_plans])).finish_time_s.min()
+    assert plan.finish_time_s <= brute_s + 1e-9
+    assert plan.settings["laps"]["free_finish_time_s"] <= plan.finish_time_s + 1e-9
+    assert plan.settings["laps"]["count"] == 2 and plan.settings["laps"]["groups"] == n
+    free = best_plan(model, levels, laps="free")
+    assert free.finish_time_s == pytest.approx(plan.settings["laps"]["free_finish_time_s"], abs=1e-9)
+    assert "laps" not in free.settings
+
+
+def test_one_lap_plans_the_same_either_way():
+    from ttpace.optimize import best_plan, power_levels
+
+    model, _ = _circuit_model(1)
+    levels = power_levels(model.cp_w, 5, 0.85, 1.3)
+    same, free = best_plan(model, levels), best_plan(model, levels, laps="free")
+    assert same.power_w.tolist() == free.power_w.tolist() and "laps" not in same.settings
+
+
+def test_tokyo_laps_within_one_percent(shared_data):
+    """Issue 12: the two laps of Tokyo (Ganna, calm, realistic physics, the default model and
+    optimiser) differ by at most 1 % in time and in mean power. Paced freely they do not (the
+    model's optimum spends early: lap 2 about 2 % lower in power), which is why the default
+    gives every lap the same targets; that costs the model's time under 0.1 %."""
+    from ttpace import physics as ph
+    from ttpace.config import OptimizerConfig
+    from ttpace.course import build_course
+    from ttpace.plans import make_plan
+    from ttpace.rider import fit_rider, read_card
+    from ttpace.simulate import RaceModel
+
+    repo = Path(__file__).resolve().parents[1]
+    course, segs, _ = build_course(shared_data / "courses" / "tokyo2020-men-itt.gpx")
+    rider = fit_rider(repo / "data/riders/ganna.mmp.csv", repo / "data/riders/ganna.yaml")
+    model = RaceModel(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve"),
+                      read_card(repo / "data/riders/ganna.yaml"))
+    starts = lap_starts_m(course)
+    laps = {}
+    for mode in ("same", "free"):
+        _, trace, summary = make_plan(model, OptimizerConfig(laps=mode), {})
+        laps[mode] = (lap_table(trace, starts), summary)
+    table, summary = laps["same"]
+    assert len(table) == 2
+    assert abs(table["time_vs_lap_1"].iloc[1]) <= 0.01 and abs(table["power_vs_lap_1"].iloc[1]) <= 0.01
+    assert summary["within_curve"] and summary["saved_vs_even_s"] > 0 and summary["saved_vs_gradient_rule_s"] > 0
+    free_table, free_summary = laps["free"]
+    assert abs(free_table["power_vs_lap_1"].iloc[1]) > 0.01  # what the default mends
+    cost_s = summary["finish_time_s"] - free_summary["finish_time_s"]
+    assert 0 <= cost_s <= 0.001 * free_summary["finish_time_s"]
+    assert summary["settings"]["laps"]["free_finish_time_s"] == pytest.approx(free_summary["finish_time_s"], abs=1e-6)

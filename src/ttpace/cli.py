@@ -579,6 +579,7 @@ def build_parser():
     _option(o, "--n", "optimizer.tree.n", int)
     _option(o, "--k", "optimizer.tree.k", int)
     _option(o, "--seed", "optimizer.seed", int)
+    _option(o, "--laps", "optimizer.laps", choices=["same", "free"])
     o.add_argument("-o", "--output", required=True, help="plan CSV; NAME.json and NAME.trace.parquet beside it")
     o.set_defaults(func=_optimize)
 

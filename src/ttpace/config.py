@@ -209,6 +209,10 @@ class OptimizerConfig(_Section):
         "best", description="'best' (dynamic programming over the rider's state, then continuous refinement) or "
         "'tree' (the paper's tree search with Monte-Carlo evaluation).")
     seed: int = Field(2229048, ge=0, description="Seed of the random generator (numpy needs it >= 0).")
+    laps: Literal["same", "free"] = Field(
+        "same", description="On a lap course, 'same': the same target on each segment every lap (the segments "
+        "repeat lap to lap); 'free': each lap's own targets, the fatigue model's optimum (which spends early: "
+        "see ttpace.optimize.best_plan). Method 'best' only; a course of one lap gives the same plan either way.")
     levels: LevelsConfig = Field(default_factory=LevelsConfig)
     tree: TreeConfig = Field(default_factory=TreeConfig)
 

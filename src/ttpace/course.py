@@ -600,6 +600,61 @@ def smooth(values, window: int):
     return num / den
 
 
+# ---------------------------------------------------------------------- laps
+
+#: How close [m] the track must pass to the start point, and follow the first lap's
+#: path, for that pass to start a new lap. GPS tracks of the same road on two laps
+#: differ by a few metres (Tokyo 2020's two laps: 3.0 m apart everywhere); a road
+#: crossing near the start is tens to hundreds of metres off within ``LAP_MATCH_M``.
+LAP_TOLERANCE_M = 15.0
+#: Length of path after a pass compared with the course's first metres [m].
+LAP_MATCH_M = 300.0
+#: Shortest lap [m]: a pass nearer than this to the start or the finish is not a lap
+#: (the finish line of a loop is within metres of its start line).
+MIN_LAP_M = 1000.0
+
+
+def lap_starts_m(course: pd.DataFrame, tolerance_m=LAP_TOLERANCE_M, match_m=LAP_MATCH_M,
+                 min_lap_m=MIN_LAP_M) -> np.ndarray:
+    """Where each lap of a lap course starts [m]: 0, then every pass of the start point.
+
+    A pass is a local minimum of the horizontal distance from the start point along the
+    gridded path (``east_m, north_m``), refined to the point of the path nearest the start
+    point (the start point projected onto the grid edges beside the minimum), that is
+    within ``tolerance_m`` of it and followed by ``match_m`` of path within
+    ``tolerance_m`` of the course's first ``match_m`` (same road, same direction). A
+    course that never passes its start again (point to point, or one loop) has one
+    lap, ``[0.0]``; so has a profile-only course (no path).
+
+    Parameters
+    ----------
+    course : DataFrame  the gridded course (``distance_m, east_m, north_m``) [m]
+    tolerance_m, match_m, min_lap_m : float [m]
+    """
+    d = course["distance_m"].to_numpy(float)
+    if "east_m" not in course or not np.isfinite(course["east_m"]).all():
+        return np.array([0.0])
+    xy = course[["east_m", "north_m"]].to_numpy(float)
+    r = np.hypot(*(xy - xy[0]).T)
+    s = np.arange(0.0, match_m + 1e-9, 10.0)
+    first = np.column_stack([np.interp(s, d, xy[:, 0]), np.interp(s, d, xy[:, 1])])
+    starts = [0.0]
+    for i in np.flatnonzero((r[1:-1] <= r[:-2]) & (r[1:-1] <= r[2:])) + 1:
+        best, at = np.inf, d[i]
+        for j in (i - 1, i):  # the two grid edges beside the minimum
+            edge = xy[j + 1] - xy[j]
+            u = np.clip(np.dot(xy[0] - xy[j], edge) / max(np.dot(edge, edge), 1e-12), 0.0, 1.0)
+            gap = np.hypot(*(xy[j] + u * edge - xy[0]))
+            if gap < best:
+                best, at = gap, d[j] + u * (d[j + 1] - d[j])
+        if best > tolerance_m or at - starts[-1] < min_lap_m or d[-1] - at < min_lap_m:
+            continue
+        after = np.column_stack([np.interp(at + s, d, xy[:, 0]), np.interp(at + s, d, xy[:, 1])])
+        if np.hypot(*(after - first).T).max() <= tolerance_m:
+            starts.append(float(at))
+    return np.array(starts)
+
+
 def segment_boundaries(distance_m, elevation_m, slope, min_length_m: float, smoothing: int):
     """Boundary distances [m] at extrema of smoothed elevation and of slope, merged.
 
@@ -629,11 +684,124 @@ def segment_boundaries(distance_m, elevation_m, slope, min_length_m: float, smoo
     return bounds
 
 
+#: Most a repeated lap's road may wander from the first lap's, as a fraction of the lap, when a
+#: boundary of the first lap is looked for on a later lap [-]: two recorded laps of the same road
+#: differ in length by GPS noise (tenths of a percent), not by percents.
+LAP_SEARCH_FRACTION = 0.02
+
+
+def _nearest_on_lap(xy, point, lo: int, hi: int) -> tuple[int, float]:
+    """Grid index in [lo, hi) nearest (horizontally) to ``point``, and its distance [m]."""
+    gap = np.hypot(*(xy[lo:hi] - point).T)
+    i = int(np.argmin(gap))
+    return lo + i, float(gap[i])
+
+
+def lap_boundaries(distance_m, elevation_m, slope, xy, lap_starts_m, min_length_m: float, smoothing: int,
+                   tolerance_m=LAP_TOLERANCE_M):
+    """Segment boundaries (grid indices) of a lap course: the first lap's, repeated on every lap.
+
+    The first lap is cut by :func:`segment_boundaries`. On each later lap, each of its boundaries
+    is put at the grid point of that lap nearest (horizontally) to the same place on the road,
+    looked for within :data:`LAP_SEARCH_FRACTION` of a lap of where the lap's length puts it; the
+    first boundary not within ``tolerance_m`` of the road of lap 1 (the lap leaves it: a finish
+    up another road) ends the repetition, and the rest of that lap is cut afresh. A last piece
+    shorter than ``min_length_m`` joins the segment before it. So every lap has the same segments
+    as far as it is the same road, and a plan can give each lap the same targets
+    (:func:`lap_segment_groups`).
+
+    Parameters
+    ----------
+    distance_m, elevation_m, slope : arrays of the grid [m], [m], [rad]
+    xy : array (n, 2)  east and north of the grid points [m]
+    lap_starts_m : array [m]  from :func:`lap_starts_m`; one lap gives :func:`segment_boundaries`
+    """
+    d = np.asarray(distance_m, float)
+    starts = [int(np.argmin(np.abs(d - s))) for s in lap_starts_m] + [d.size - 1]
+    first = segment_boundaries(d[:starts[1] + 1], elevation_m[:starts[1] + 1], slope[:starts[1] + 1],
+                               min_length_m, smoothing) if len(starts) > 2 else None
+    if first is None:
+        return segment_boundaries(d, elevation_m, slope, min_length_m, smoothing)
+    bounds = list(first)
+    lap_cells = starts[1]
+    for k in range(1, len(starts) - 1):
+        a, z = starts[k], starts[k + 1]
+        window = max(2, int(LAP_SEARCH_FRACTION * lap_cells))
+        last = a
+        for j in first[1:-1]:
+            expected = a + j
+            lo, hi = max(last + 1, expected - window), min(z, expected + window + 1)
+            if lo >= hi:
+                break
+            i, gap = _nearest_on_lap(xy, xy[j], lo, hi)
+            if gap > tolerance_m:
+                break
+            bounds.append(i)
+            last = i
+        else:
+            last = None  # every boundary repeated
+        if last is not None:  # the lap left the first lap's road: cut the rest afresh
+            rest = segment_boundaries(d[last:z + 1], elevation_m[last:z + 1], slope[last:z + 1], min_length_m,
+                                      smoothing)
+            bounds.extend(int(r) + last for r in rest[1:-1])
+        if d[z] - d[bounds[-1]] < min_length_m and bounds[-1] != a:
+            bounds.pop()
+        bounds.append(z)
+    return np.asarray(bounds, dtype=int)
+
+
+#: Largest difference in mean grade between a segment of a later lap and the first lap's segment
+#: it repeats for the two to be given one power [-]: GPS elevations of one road on two laps
+#: differ by metres, a few tenths of a percent over the shortest segment (800 m).
+LAP_GRADE_TOLERANCE = 0.005
+
+
+def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m=LAP_TOLERANCE_M,
+                       grade_tolerance=LAP_GRADE_TOLERANCE) -> np.ndarray:
+    """Which segments repeat a segment of the first lap: one group number per segment.
+
+    A segment of a later lap is in the group of the first lap's segment that starts and ends
+    within ``tolerance_m`` (horizontally) of the same places and whose mean grade is within
+    ``grade_tolerance``; every other segment is a group of its own. One lap (or a profile
+    without a map) gives ``0, 1, ..., n − 1``.
+
+    Parameters
+    ----------
+    course : DataFrame  the gridded course (``distance_m``, ``east_m``, ``north_m``)
+    segments : DataFrame  ``start_m, end_m, mean_grade``
+    """
+    n = len(segments)
+    groups = np.arange(n)
+    starts = lap_starts_m(course)
+    if starts.size < 2:
+        return groups
+    d = course["distance_m"].to_numpy(float)
+    east, north = course["east_m"].to_numpy(float), course["north_m"].to_numpy(float)
+    a, z = segments["start_m"].to_numpy(float), segments["end_m"].to_numpy(float)
+    grade = segments["mean_grade"].to_numpy(float)
+    pa = np.column_stack([np.interp(a, d, east), np.interp(a, d, north)])
+    pz = np.column_stack([np.interp(z, d, east), np.interp(z, d, north)])
+    lap1 = np.flatnonzero(z <= starts[1] + tolerance_m)
+    for j in np.flatnonzero(a >= starts[1] - tolerance_m):
+        near = ((np.hypot(*(pa[lap1] - pa[j]).T) <= tolerance_m) & (np.hypot(*(pz[lap1] - pz[j]).T) <= tolerance_m)
+                & (np.abs(grade[lap1] - grade[j]) <= grade_tolerance))
+        if near.any():
+            groups[j] = groups[lap1[np.flatnonzero(near)[0]]]
+    return groups
+
+
 def segment_table(course: pd.DataFrame, settings: CourseSettings) -> pd.DataFrame:
+    """The course's segments: cut at extrema of elevation and slope (:func:`segment_boundaries`),
+    the first lap's repeated on every lap of a lap course (:func:`lap_boundaries`)."""
     d = course["distance_m"].to_numpy()
     e = course["elevation_m"].to_numpy()
-    b = segment_boundaries(d, e, course["slope_rad"].to_numpy(), settings.min_segment_length_m,
-                           settings.slope_k)
+    slope = course["slope_rad"].to_numpy()
+    starts = lap_starts_m(course)
+    if starts.size > 1:
+        xy = course[["east_m", "north_m"]].to_numpy(float)
+        b = lap_boundaries(d, e, slope, xy, starts, settings.min_segment_length_m, settings.slope_k)
+    else:
+        b = segment_boundaries(d, e, slope, settings.min_segment_length_m, settings.slope_k)
     start, end = d[b[:-1]], d[b[1:]]
     return pd.DataFrame({
         "segment_id": np.arange(1, b.size),

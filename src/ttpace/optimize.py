@@ -278,22 +278,36 @@ def refine(model: RaceModel, plan: Plan, steps_w=(16, 8, 4, 2, 1, 0.5, 0.25), ma
                  "refine_races": races}, plan.history)
 
 
-def best_plan(model: RaceModel, levels, **dp_kwargs) -> Plan:
-    """The better optimiser: DP over the levels, then continuous refinement; then the same
-    refinement from even pacing and from the gradient rule wherever one of them is faster.
+class SameEveryLap:
+    """A race model whose strategies give one power to each group of segments
+    (:func:`ttpace.course.lap_segment_groups`: a segment and its repeats on later laps).
 
-    Refinement finds a local optimum, and a rule a plan must beat can lie in another basin:
-    on a 3 km hill climb at 10 % ending at 25 % (a helper's coach run) the DP's plan refined
-    lost 0.1-0.4 s to even pacing for all three shipped riders (issue 12: it must not).
-    Costs the two rules' bisections (a few hundred races) and, where a rule wins, one more
-    refinement."""
-    from . import pacing_rules
+    Races a strategy of ``n_segments`` group powers as the underlying model's strategy of one
+    power per segment; what :func:`refine` needs of a model (``simulate``, ``cp_w``,
+    ``rider``) and no more."""
 
-    plan = refine(model, dynamic_programming(model, levels, **dp_kwargs))
-    starts = [("even pacing", lambda: pacing_rules.even_pacing(model))]
-    if "mean_grade" in model.segments.columns:  # the gradient rule needs the segments' grades
-        starts.append(("the gradient rule", lambda: pacing_rules.gradient_rule(model)[:2]))
-    for name, rule in starts:
+    def __init__(self, model: RaceModel, groups):
+        self.model, self.groups = model, np.asarray(groups, dtype=np.int64)
+        self.n_segments = int(self.groups.max()) + 1
+        self.cp_w, self.rider = model.cp_w, model.rider
+        self._length_m = model.segments["length_m"].to_numpy(float)
+
+    def simulate(self, group_power_w, **kwargs):
+        return self.model.simulate(self.expand(group_power_w), **kwargs)
+
+    def expand(self, group_power_w):
+        """Group powers (..., groups) -> segment powers (..., segments) [W]."""
+        return np.asarray(group_power_w, float)[..., self.groups]
+
+    def project(self, power_w):
+        """Segment powers -> each group's mean power weighted by its segments' lengths [W]."""
+        w = self._length_m
+        return np.bincount(self.groups, w * power_w) / np.bincount(self.groups, w)
+
+
+def _refine_from_rules(model, plan: Plan, rule_starts) -> Plan:
+    """Refinement from each rule that is faster than ``plan``; the fastest result (``plan`` if none)."""
+    for name, rule in rule_starts:
         powers, rule_s = rule()
         if rule_s < plan.finish_time_s:
             start = Plan(np.broadcast_to(powers, (model.n_segments,)).astype(float), float(rule_s), "best",
@@ -302,8 +316,63 @@ def best_plan(model: RaceModel, levels, **dp_kwargs) -> Plan:
             if other.finish_time_s < plan.finish_time_s:
                 plan = other
                 plan.settings = {**plan.settings, "refined_from": name}
+    return plan
+
+
+def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
+    """The better optimiser: DP over the levels, then continuous refinement; then the same
+    refinement from even pacing and from the gradient rule wherever one of them is faster.
+
+    Refinement finds a local optimum, and a rule a plan must beat can lie in another basin:
+    on a 3 km hill climb at 10 % ending at 25 % (a helper's coach run) the DP's plan refined
+    lost 0.1-0.4 s to even pacing for all three shipped riders (issue 12: it must not).
+    Costs the two rules' bisections (a few hundred races) and, where a rule wins, one more
+    refinement.
+
+    ``laps="same"`` (the default) on a lap course: the plan found so (``free``) is then made
+    one of the same targets on every lap. Each segment repeated on a later lap
+    (:func:`ttpace.course.lap_segment_groups`) takes its group's power, the length-weighted
+    mean of the free plan's, and the group powers are refined (:class:`SameEveryLap`), again
+    also from either rule wherever it is faster. Why: the fatigue model's recovery, in
+    Skiba's form, is fastest when the tank is emptiest, so its optimum spends early; on Tokyo
+    (Ganna, calm) its second lap is 2.2 % lower in power than its first, to gain 1.8 s, a gain
+    that rests on the least certain part of the model (raced with no recovery below P0, or with
+    half of it at every energy, the free plan is 10.7 s and 6.5 s slower than the plan of the
+    same targets every lap: ``benchmarks/lap_balance.py``). Same targets every lap is also
+    what a rider can follow. The free plan's time is kept in ``settings["laps"]``. A course of
+    one lap gives the same plan either way."""
+    from . import pacing_rules
+    from .course import lap_segment_groups, lap_starts_m
+
+    plan = refine(model, dynamic_programming(model, levels, **dp_kwargs))
+    starts = [("even pacing", lambda: pacing_rules.even_pacing(model))]
+    if "mean_grade" in model.segments.columns:  # the gradient rule needs the segments' grades
+        starts.append(("the gradient rule", lambda: pacing_rules.gradient_rule(model)[:2]))
+    plan = _refine_from_rules(model, plan, starts)
+    if laps not in ("same", "free"):
+        raise ValueError(f"laps must be 'same' or 'free', got {laps!r}")
+    groups = lap_segment_groups(model.course, model.segments) if laps == "same" else np.arange(model.n_segments)
+    if groups.max() + 1 < model.n_segments:
+        tied = SameEveryLap(model, groups)
+        free_s = plan.finish_time_s
+        start = tied.project(plan.power_w)
+        same = refine(tied, Plan(start, _finish(tied, start), plan.method, plan.wall_time_s, plan.settings,
+                                 plan.history))
+        same = _refine_from_rules(tied, same, [(name, lambda rule=rule: _projected(tied, rule))
+                                               for name, rule in starts])
+        laps_done = {"count": int(lap_starts_m(model.course).size), "targets": "same",
+                     "groups": int(tied.n_segments), "free_finish_time_s": free_s}
+        plan = Plan(tied.expand(same.power_w), same.finish_time_s, same.method, same.wall_time_s,
+                    {**same.settings, "laps": laps_done}, same.history)
     plan.method = "best (dp+refine)"
     return plan
+
+
+def _projected(tied: SameEveryLap, rule):
+    """A pacing rule's powers made one per group, and their finishing time [W], [s]."""
+    powers, _ = rule()
+    start = tied.project(np.broadcast_to(powers, (tied.model.n_segments,)).astype(float))
+    return start, _finish(tied, start)
 
 
 def brute_force(model: RaceModel, levels) -> Plan:
@@ -317,13 +386,14 @@ def brute_force(model: RaceModel, levels) -> Plan:
     return Plan(combos[j], float(t[j]), "brute force", time.perf_counter() - t0, {"combinations": len(combos)})
 
 
-def optimise(model: RaceModel, method="best", levels=None, n=1000, k=10, seed=0) -> Plan:
-    """Run one of the optimisers with the settings of the config / command line."""
+def optimise(model: RaceModel, method="best", levels=None, n=1000, k=10, seed=0, laps="same") -> Plan:
+    """Run one of the optimisers with the settings of the config / command line (``laps``:
+    :func:`best_plan`'s; the paper's tree search plans every lap freely)."""
     levels = power_levels(model.cp_w) if levels is None else np.asarray(levels, float)
     if method == "tree":
         plan = tree_search(model, levels, n=n, k=k, rng=np.random.default_rng(seed))
     elif method == "best":
-        plan = best_plan(model, levels)
+        plan = best_plan(model, levels, laps=laps)
     else:
         raise ValueError(f"unknown method {method!r} (tree or best)")
     plan.settings["seed"] = seed

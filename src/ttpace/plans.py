@@ -27,6 +27,7 @@ import pandas as pd
 
 from . import physics as ph
 from .config import Config, OptimizerConfig, WeatherScenario
+from .course import lap_starts_m
 from .errors import InputError
 from .provenance import finite_or_none, input_record, json_safe
 
@@ -146,7 +147,7 @@ def make_plan(model, opt: OptimizerConfig, inputs: dict):
 
     levels = levels_w(opt, model.cp_w)
     check_reachable(model, levels, "--levels" if opt.levels.power_w is not None else "--high-cp-fraction")
-    plan = optimise(model, opt.method, levels, n=opt.tree.n, k=opt.tree.k, seed=opt.seed)
+    plan = optimise(model, opt.method, levels, n=opt.tree.n, k=opt.tree.k, seed=opt.seed, laps=opt.laps)
     trace = model.trace(plan.power_w)
     table = plan_table(model, plan, trace)
     finish = float(table["split_time_s"].iloc[-1])
@@ -594,59 +595,6 @@ def check_summary_is_of_plan(summary: dict, summary_path, plan: pd.DataFrame):
 
 
 # ---------------------------------------------------------------------- laps
-
-#: How close [m] the track must pass to the start point, and follow the first lap's
-#: path, for that pass to start a new lap. GPS tracks of the same road on two laps
-#: differ by a few metres (Tokyo 2020's two laps: 3.0 m apart everywhere); a road
-#: crossing near the start is tens to hundreds of metres off within ``LAP_MATCH_M``.
-LAP_TOLERANCE_M = 15.0
-#: Length of path after a pass compared with the course's first metres [m].
-LAP_MATCH_M = 300.0
-#: Shortest lap [m]: a pass nearer than this to the start or the finish is not a lap
-#: (the finish line of a loop is within metres of its start line).
-MIN_LAP_M = 1000.0
-
-
-def lap_starts_m(course: pd.DataFrame, tolerance_m=LAP_TOLERANCE_M, match_m=LAP_MATCH_M,
-                 min_lap_m=MIN_LAP_M) -> np.ndarray:
-    """Where each lap of a lap course starts [m]: 0, then every pass of the start point.
-
-    A pass is a local minimum of the horizontal distance from the start point along the
-    gridded path (``east_m, north_m``), refined to the point of the path nearest the start
-    point (the start point projected onto the grid edges beside the minimum), that is
-    within ``tolerance_m`` of it and followed by ``match_m`` of path within
-    ``tolerance_m`` of the course's first ``match_m`` (same road, same direction). A
-    course that never passes its start again (point to point, or one loop) has one
-    lap, ``[0.0]``; so has a profile-only course (no path).
-
-    Parameters
-    ----------
-    course : DataFrame  the gridded course (``distance_m, east_m, north_m``) [m]
-    tolerance_m, match_m, min_lap_m : float [m]
-    """
-    d = course["distance_m"].to_numpy(float)
-    if "east_m" not in course or not np.isfinite(course["east_m"]).all():
-        return np.array([0.0])
-    xy = course[["east_m", "north_m"]].to_numpy(float)
-    r = np.hypot(*(xy - xy[0]).T)
-    s = np.arange(0.0, match_m + 1e-9, 10.0)
-    first = np.column_stack([np.interp(s, d, xy[:, 0]), np.interp(s, d, xy[:, 1])])
-    starts = [0.0]
-    for i in np.flatnonzero((r[1:-1] <= r[:-2]) & (r[1:-1] <= r[2:])) + 1:
-        best, at = np.inf, d[i]
-        for j in (i - 1, i):  # the two grid edges beside the minimum
-            edge = xy[j + 1] - xy[j]
-            u = np.clip(np.dot(xy[0] - xy[j], edge) / max(np.dot(edge, edge), 1e-12), 0.0, 1.0)
-            gap = np.hypot(*(xy[j] + u * edge - xy[0]))
-            if gap < best:
-                best, at = gap, d[j] + u * (d[j + 1] - d[j])
-        if best > tolerance_m or at - starts[-1] < min_lap_m or d[-1] - at < min_lap_m:
-            continue
-        after = np.column_stack([np.interp(at + s, d, xy[:, 0]), np.interp(at + s, d, xy[:, 1])])
-        if np.hypot(*(after - first).T).max() <= tolerance_m:
-            starts.append(float(at))
-    return np.array(starts)
-
 
 def lap_table(trace: pd.DataFrame, starts_m) -> pd.DataFrame:
     """Time, work and mean power of each lap of a plan's trace.

@@ -120,6 +120,10 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
     if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
+    laps = (summary.get("settings") or {}).get("laps")
+    if laps and summary.get("finish_time_s") is not None:
+        cost_s = summary["finish_time_s"] - laps["free_finish_time_s"]
+        lines.append(f"the same targets all {laps['count']} laps: {_saved_s(cost_s)} s slower than laps paced freely")
     if not has_map:
         lines.append("corners not raced (an elevation profile has no map)")
     elif summary.get("time_lost_in_corners_s") is not None:

@@ -760,6 +760,8 @@ class RaceModel:
                              "or a GPX course")
         self.params = params
         self.rider = rider
+        #: The gridded course (``distance_m``, ``east_m``, ``north_m``...): where its laps are.
+        self.course = course
         self._rate_cache = {}  # power [W] -> (r_const, r_lin), see rates()
         self.course_path = str(course_path)
         self.resolved = phys = ph.resolve(params, card)

@@ -229,6 +229,17 @@ $defs:
         minimum: 0
         title: Seed
         type: integer
+      laps:
+        default: same
+        description: 'On a lap course, ''same'': the same target on each segment every lap (the segments
+          repeat lap to lap); ''free'': each lap''s own targets, the fatigue model''s optimum (which spends
+          early: see ttpace.optimize.best_plan). Method ''best'' only; a course of one lap gives the same
+          plan either way.'
+        enum:
+        - same
+        - free
+        title: Laps
+        type: string
       levels:
         $ref: '#/$defs/LevelsConfig'
       tree:
