@@ -149,6 +149,11 @@ def test_times_in_words_round_before_they_split():
     # A rule the rider could not last with (no time: null in the JSON) leaves its line out.
     summary["saved_vs_gradient_rule_s"] = None
     assert not any(line.startswith("saves") for line in plan_check_lines(summary))
+    # A lap course planned with the same targets every lap says what that costs against free laps.
+    summary.update(finish_time_s=3394.23, settings={"laps": {"count": 2, "free_finish_time_s": 3392.45}})
+    assert "the same targets on both laps: 1.8 s slower than laps paced freely" in plan_check_lines(summary)
+    summary["settings"]["laps"]["count"] = 3
+    assert "the same targets on all 3 laps: 1.8 s slower than laps paced freely" in plan_check_lines(summary)
 
 
 def test_climb_tops_are_climbs_not_false_flats():

@@ -50,13 +50,15 @@ kept in [0, 1].
 
     A consequence for pacing: recovery in Skiba's form is fastest when the tank is
     emptiest (the ``(1 − E)`` factor), so the optimum spends early and recovers more on
-    every later descent. On Tokyo (Ganna, calm) the optimised plan's second lap is
-    2.7 % lower in mean power than its first (+0.70 % in time; the last full pipeline
-    run's laps table, measured with :func:`ttpace.plans.lap_table`). Re-optimised with no
-    recovery below P0 the laps differ by 0.4 % in power; with recovery ``s (P0 − P)`` or
-    half that at every E (no faster when emptier, unlike the published kinetics: Ferguson
-    et al. 2010 saw W' refill quickly at first, then slower) by 1.1 % and 1.1 %
-    (``benchmarks/lap_balance.py``, README "Laps").
+    every later descent. On Tokyo (Ganna, calm) the plan optimised with each lap free
+    (``optimizer.laps: free``) has its second lap 2.2 % lower in mean power than its first
+    (+0.69 % in time, :func:`ttpace.plans.lap_table`). Re-optimised with no recovery below
+    P0 the laps differ by 0.3 % in power; with recovery ``s (P0 − P)`` or half that at
+    every E (no faster when emptier, unlike the published kinetics: Ferguson et al. 2010
+    saw W' refill quickly at first, then slower) by 0.9 % and 1.0 %
+    (``benchmarks/lap_balance.py``, README "Laps"). The early spending gains 1.8 s and
+    costs 11.3 s if there is no recovery below P0, so the default plan gives every lap the
+    same targets (:func:`ttpace.optimize.best_plan`): laps −0.2 % / −0.4 %.
 
 ``paper`` (the MCM paper, DESIGN.md): ``r_const = −1/f⁻¹(P)`` above CP, with f⁻¹
 :func:`ttpace.power_models.omni_pd_time_to_exhaustion`, the inverse of the Omni-PD

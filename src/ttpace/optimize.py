@@ -85,11 +85,11 @@ def tree_search(model: RaceModel, levels, n=1000, k=10, rng=None) -> Plan:
     empty the tank whatever the current segment spends (on Tokyo, Ganna, curve model:
     all 1,000 random plans exhaust him, from the line or after the tree's own first 4
     or 16 segments), so the score sees the speed a higher level buys and not the energy
-    it costs. The plan then spends everything on the first climbs (empty at km 10.2)
-    and rides the exhausted power (422 W) for much of the rest: 3,420.2 s (n = 1000),
-    slower than even pacing (3,407.4 s at 475.5 W, ``pacing_rules.even_pacing``), 23 s
-    slower than the gradient rule (3,397.3 s) and 29 s slower than the DP with refinement
-    (3,391.7 s).
+    it costs. The plan then spends everything on the first climbs (empty at km 10.1)
+    and rides the exhausted power (422 W) for much of the rest: 3,421.2 s (n = 1000),
+    slower than even pacing (3,407.4 s at 475.5 W, ``pacing_rules.even_pacing``), 24 s
+    slower than the gradient rule (3,397.5 s) and 29 s slower than the DP with refinement
+    (3,392.5 s with each lap free, 3,394.2 s with the same targets every lap).
     It stays as the paper's method; ``best`` is the default.
     """
     t0 = time.perf_counter()

@@ -123,7 +123,8 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
     laps = (summary.get("settings") or {}).get("laps")
     if laps and summary.get("finish_time_s") is not None:
         cost_s = summary["finish_time_s"] - laps["free_finish_time_s"]
-        lines.append(f"the same targets all {laps['count']} laps: {_saved_s(cost_s)} s slower than laps paced freely")
+        which = "both" if laps["count"] == 2 else f"all {laps['count']}"
+        lines.append(f"the same targets on {which} laps: {_saved_s(cost_s)} s slower than laps paced freely")
     if not has_map:
         lines.append("corners not raced (an elevation profile has no map)")
     elif summary.get("time_lost_in_corners_s") is not None:

@@ -125,7 +125,7 @@ def convergence(model: RaceModel, levels, ns, k: int, seed: int, repeats: int = 
     from .optimize import optimise
 
     rows = []
-    best = optimise(model, "best", levels)
+    best = optimise(model, "best", levels, laps="free")  # the tree search plans each lap freely too
     runs = [(n, r) for n in ns for r in range(repeats)]
     # A bar when run by hand; silent when stderr is a log file (Snakemake).
     for n, r in tqdm(runs, desc="tree searches", leave=False, disable=not sys.stderr.isatty()):

@@ -549,7 +549,8 @@ def _nominal_plan(model, opt: OptimizerConfig):
     from .optimize import optimise
     from .plans import levels_w
 
-    return optimise(model, opt.method, levels_w(opt, model.cp_w), n=opt.tree.n, k=opt.tree.k, seed=opt.seed)
+    return optimise(model, opt.method, levels_w(opt, model.cp_w), n=opt.tree.n, k=opt.tree.k, seed=opt.seed,
+                    laps=opt.laps)
 
 
 def day_params(base: ph.ModelParams, day: RaceDay) -> ph.ModelParams:
