@@ -297,6 +297,7 @@ def test_race_plan_says_where_the_rider_tucks():
 
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
     assert "no pedalling (tuck) for 0.7 km: above 72 km/h" in said
+    assert "lap 2" not in said  # a course without laps (no track: a profile) marks none
     # The profile shades the two tucks, from where to where, with a legend saying what it is.
     spans = [p.get_extents().transformed(ax.transData.inverted()) for ax in fig.axes for p in ax.patches
              if p.get_alpha() == 0.2]
@@ -561,4 +562,25 @@ def test_profile_power_labels_do_not_run_into_each_other():
         under = plan[(plan["start_m"] / 1000 < x_km) & (x_km < plan["end_m"] / 1000)]
         assert t.get_text() == f"{under['power_w'].iloc[0]:.0f}"
     assert labels[0].get_position()[0] == pytest.approx(b[1] / 2000)
+    plt.close(fig)
+
+
+def test_race_plan_marks_where_each_lap_starts():
+    """On a lap course the profile marks each lap's start (a dashed line, "lap 2"), where the
+    same targets start again; 6 km of two 3 km laps."""
+    import matplotlib.pyplot as plt
+    from test_laps import circuit
+
+    from ttpace.report import race_plan_page
+
+    course = circuit(3000.0, 2, lambda d: 20 * np.sin(2 * np.pi * d / 3000))
+    plan = pd.DataFrame({"segment_id": [1, 2, 3, 4], "start_m": [0.0, 1500.0, 3000.0, 4500.0],
+                         "end_m": [1500.0, 3000.0, 4500.0, 6000.0], "power_w": [400.0, 350.0, 400.0, 350.0],
+                         "split_time_s": [100.0, 190.0, 290.0, 380.0], "energy_end": [0.8, 0.6, 0.3, 0.0],
+                         "empty_at_m": [np.nan] * 4})
+    fig = race_plan_page(course, plan, {"finish_time_s": 380.0}, None, "A", "c", "calm", {})
+    said = [t.get_text() for t in fig.findobj(plt.Text)]
+    assert said.count(" lap 2") == 1 and " lap 3" not in said
+    lines = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert [ln.get_xdata()[0] for ln in lines] == pytest.approx([3.0], abs=0.01)
     plt.close(fig)

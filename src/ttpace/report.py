@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .course import has_headings  # noqa: E402
+from .course import has_headings, lap_starts_m  # noqa: E402
 from .plots import SAVE_DPI as PAGE_DPI  # noqa: E402
 from .plots import race_clock  # noqa: E402
 
@@ -260,6 +260,10 @@ def race_plan_page(course, plan, summary, study, rider_name, course_name, weathe
         previous = row["power_w"]
     ax_prof.set_xlabel("distance [km]")
     ax_prof.set_title("power to hold on each segment", fontsize=10)
+    for lap, start_m in enumerate(lap_starts_m(course)[1:], start=2):  # where the targets start again
+        ax_prof.axvline(start_m / 1000, color="0.3", lw=0.8, ls="--")
+        ax_prof.text(start_m / 1000, 0.02, f" lap {lap}", transform=ax_prof.get_xaxis_transform(), fontsize=8,
+                     color="0.3", va="bottom", ha="left")
     tops = set(climb_tops(plan, course))
     cp = summary.get("exhausted_power_w", summary.get("cp_w"))  # what an empty rider can hold
 
