@@ -216,7 +216,7 @@ def test_the_same_targets_every_lap_against_brute_force():
     assert plan.settings["laps"]["count"] == 2 and plan.settings["laps"]["groups"] == n
     free = best_plan(model, levels, laps="free")
     assert free.finish_time_s == pytest.approx(plan.settings["laps"]["free_finish_time_s"], abs=1e-9)
-    assert "laps" not in free.settings
+    assert free.settings["laps"] == {"count": 2, "targets": "free"}
 
 
 def test_one_lap_plans_the_same_either_way():

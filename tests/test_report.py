@@ -154,6 +154,8 @@ def test_times_in_words_round_before_they_split():
     assert "the same targets on both laps: 1.8 s slower than laps paced freely" in plan_check_lines(summary)
     summary["settings"]["laps"]["count"] = 3
     assert "the same targets on all 3 laps: 1.8 s slower than laps paced freely" in plan_check_lines(summary)
+    summary["settings"]["laps"] = {"count": 3, "targets": "free"}  # paced freely: nothing to say
+    assert not any("laps" in line for line in plan_check_lines(summary))
 
 
 def test_climb_tops_are_climbs_not_false_flats():

@@ -339,18 +339,22 @@ def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
     that rests on the least certain part of the model (raced with no recovery below P0, or with
     half of it at every energy, the free plan is 10.7 s and 6.5 s slower than the plan of the
     same targets every lap: ``benchmarks/lap_balance.py``). Same targets every lap is also
-    what a rider can follow. The free plan's time is kept in ``settings["laps"]``. A course of
-    one lap gives the same plan either way."""
+    what a rider can follow. ``settings["laps"]`` says which (``count``, ``targets``) and keeps
+    the free plan's time (``free_finish_time_s``). A course of one lap gives the same plan
+    either way."""
     from . import pacing_rules
     from .course import lap_segment_groups, lap_starts_m
 
+    if laps not in ("same", "free"):
+        raise ValueError(f"laps must be 'same' or 'free', got {laps!r}")
     plan = refine(model, dynamic_programming(model, levels, **dp_kwargs))
     starts = [("even pacing", lambda: pacing_rules.even_pacing(model))]
     if "mean_grade" in model.segments.columns:  # the gradient rule needs the segments' grades
         starts.append(("the gradient rule", lambda: pacing_rules.gradient_rule(model)[:2]))
     plan = _refine_from_rules(model, plan, starts)
-    if laps not in ("same", "free"):
-        raise ValueError(f"laps must be 'same' or 'free', got {laps!r}")
+    n_laps = int(lap_starts_m(model.course).size)
+    if laps == "free" and n_laps > 1:
+        plan.settings = {**plan.settings, "laps": {"count": n_laps, "targets": "free"}}
     groups = lap_segment_groups(model.course, model.segments) if laps == "same" else np.arange(model.n_segments)
     if groups.max() + 1 < model.n_segments:
         tied = SameEveryLap(model, groups)
@@ -360,7 +364,7 @@ def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
                                  plan.history))
         same = _refine_from_rules(tied, same, [(name, lambda rule=rule: _projected(tied, rule))
                                                for name, rule in starts])
-        laps_done = {"count": int(lap_starts_m(model.course).size), "targets": "same",
+        laps_done = {"count": n_laps, "targets": "same",
                      "groups": int(tied.n_segments), "free_finish_time_s": free_s}
         plan = Plan(tied.expand(same.power_w), same.finish_time_s, same.method, same.wall_time_s,
                     {**same.settings, "laps": laps_done}, same.history)

@@ -121,7 +121,7 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
     laps = (summary.get("settings") or {}).get("laps")
-    if laps and summary.get("finish_time_s") is not None:
+    if laps and laps.get("free_finish_time_s") is not None and summary.get("finish_time_s") is not None:
         cost_s = summary["finish_time_s"] - laps["free_finish_time_s"]
         which = "both" if laps["count"] == 2 else f"all {laps['count']}"
         lines.append(f"the same targets on {which} laps: {_saved_s(cost_s)} s slower than laps paced freely")
