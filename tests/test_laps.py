@@ -110,11 +110,12 @@ def test_cli_laps_sum_to_the_plan_and_refuse_bad_lap_starts(tmp_path, capsys):
 # ------------------------------------------------------- the same targets every lap
 
 
-def circuit(lap_m, laps, elevation, step_m=10.0, leave_after_m=None):
+def circuit(lap_m, laps, elevation, step_m=10.0, leave_after_m=None, length_m=None):
     """A gridded course of ``laps`` laps of a circle of circumference ``lap_m``, elevation a
     function of the distance into the lap. ``leave_after_m``: past this distance the road runs
-    straight on (tangent to the circle), away from the laps: a finish up another road."""
-    d = np.arange(0.0, laps * lap_m + 1e-9, step_m)
+    straight on (tangent to the circle), away from the laps: a finish up another road.
+    ``length_m``: where the course ends (default: after the last lap)."""
+    d = np.arange(0.0, (laps * lap_m if length_m is None else length_m) + 1e-9, step_m)
     r = lap_m / (2 * np.pi)
     a = d / r
     east, north = r * np.sin(a), r * (1 - np.cos(a))
@@ -182,6 +183,69 @@ def test_a_lap_that_leaves_the_road_or_climbs_otherwise_keeps_its_own_targets():
     assert tied.tolist() == (np.abs(grade[n1:] - grade[:n1]) <= 0.005).tolist() and 0 < tied.sum() < n1
 
 
+def test_a_lap_leaving_the_road_in_its_last_segment_is_cut_afresh_there():
+    """Lap 2 turns off the circuit 3.5 km in, inside lap 1's last segment (3,300-4,000 m), and
+    climbs 60 m on another road for 4.5 km. Its boundaries before that repeat lap 1's; its last
+    segment is not a copy of lap 1's but is cut afresh, at the other road's top (8,500 m); under
+    a check of the boundaries alone (all found on lap 2) it was one segment of 4.7 km."""
+    from ttpace.course import CourseSettings, lap_segment_groups, lap_starts_m, segment_table
+
+    course = circuit(4000.0, 2, hills, leave_after_m=7500.0, length_m=12000.0)
+    d = course["distance_m"].to_numpy()
+    climb = hills(3500.0) + np.where(d < 8500.0, 0.06 * (d - 7500.0), 60.0 - 0.02 * (d - 8500.0))
+    course["elevation_m"] = np.where(d > 7500.0, climb, course["elevation_m"])
+    course["slope_rad"] = np.arctan(np.gradient(course["elevation_m"], d))
+    assert lap_starts_m(course) == pytest.approx([0.0, 4000.0])
+    segs = segment_table(course, CourseSettings(min_segment_length_m=400.0))
+    start = segs["start_m"].to_numpy()
+    n1 = int((start < 4000.0).sum())
+    assert start[n1:2 * n1 - 1] == pytest.approx(start[:n1 - 1] + 4000.0)  # all but lap 1's last segment
+    assert start[2 * n1 - 1] == pytest.approx(start[n1 - 1] + 4000.0)  # where the last one starts...
+    # ...and it is cut at the top, found on the smoothed profile (11 points, 110 m): within 50 m.
+    assert len(segs) > 2 * n1 and np.abs(segs["end_m"].to_numpy() - 8500.0).min() <= 50.0
+    groups = lap_segment_groups(course, segs)
+    assert groups[:2 * n1 - 1].tolist() == list(range(n1)) + list(range(n1 - 1))
+    assert np.unique(groups).size == len(segs) - (n1 - 1) and groups.max() == np.unique(groups).size - 1
+
+
+def test_a_last_lap_short_of_the_line_ends_in_a_segment_no_shorter_than_the_minimum():
+    """The race finishes 400 m before the lap line of lap 2: a copy of lap 1's last segment
+    (3,300-4,000 m) would be 300 m, under the 400 m minimum, so it joins the segment before it.
+    The segments that do repeat lap 1's share its targets, the last one not: the plan is of the
+    same targets all the same (its groups numbered without a gap)."""
+    from ttpace import physics as ph
+    from ttpace.course import CourseSettings, lap_segment_groups, segment_table
+    from ttpace.optimize import best_plan, power_levels
+    from ttpace.simulate import RaceModel
+
+    course = circuit(4000.0, 2, hills, length_m=7600.0)
+    segs = segment_table(course, CourseSettings(min_segment_length_m=400.0))
+    start, end = segs["start_m"].to_numpy(), segs["end_m"].to_numpy()
+    n1 = int((start < 4000.0).sum())
+    assert end[-1] == 7600.0 and segs["length_m"].min() >= 400.0
+    assert len(segs) == 2 * n1 - 1 and start[-1] == pytest.approx(start[n1 - 2] + 4000.0)
+    groups = lap_segment_groups(course, segs)
+    assert groups.tolist() == list(range(n1)) + list(range(n1 - 2)) + [n1]
+    rider = {"cp_w": 420.0, "w_prime_j": 22000.0, "pmax_w": 1200.0, "a_w": 25.0}
+    model = RaceModel(course, segs, rider, ph.ModelParams(mass_kg=75.0))
+    plan = best_plan(model, power_levels(model.cp_w, 5, 0.85, 1.3))
+    assert plan.settings["laps"]["groups"] == n1 + 1
+    assert plan.power_w[n1:2 * n1 - 2].tolist() == plan.power_w[:n1 - 2].tolist()
+    assert plan.settings["laps"]["free_finish_time_s"] <= plan.finish_time_s
+
+
+def test_laps_shorter_than_the_shortest_segment_are_cut_as_one_course():
+    """Three laps of 1.2 km with segments of at least 2 km: no lap can have its own segments, so
+    the course is cut as one (segments across the lap lines) and no target repeats."""
+    from ttpace.course import CourseSettings, lap_segment_groups, lap_starts_m, segment_table
+
+    course = circuit(1200.0, 3, lambda d: 8 * np.sin(2 * np.pi * d / 1200))
+    assert lap_starts_m(course) == pytest.approx([0.0, 1200.0, 2400.0])
+    segs = segment_table(course, CourseSettings(min_segment_length_m=2000.0))
+    assert segs["length_m"].min() >= 2000.0 or len(segs) == 1
+    assert lap_segment_groups(course, segs).tolist() == list(range(len(segs)))
+
+
 def _circuit_model(laps, params=None):
     from ttpace import physics as ph
     from ttpace.course import CourseSettings, segment_table
@@ -199,7 +263,9 @@ def test_the_same_targets_every_lap_against_brute_force():
     combination of 5 levels for the 4 targets of a lap (brute force over 625 plans raced on both
     laps; the refinement is continuous, so it can reach the best of them: a local optimum slower
     than it fails here), and no faster than the free plan it records (the same
-    targets are one plan among the free ones; here the free plan spends early, 0.3 s faster)."""
+    targets are one plan among the free ones; refinement finds local optima, so best_plan
+    refines the free plan again from the same targets where they came out faster; here the
+    free plan spends early, 0.3 s faster)."""
     from ttpace.optimize import best_plan, power_levels
 
     model, segs = _circuit_model(2)

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+from scipy.spatial import cKDTree
 
 from . import geo
 from .config import MAX_COURSE_LENGTH_M, MAX_SEGMENTS, RESULT_NAME_RULE, CourseConfig, is_result_name
@@ -697,18 +698,33 @@ def _nearest_on_lap(xy, point, lo: int, hi: int) -> tuple[int, float]:
     return lo + i, float(gap[i])
 
 
+#: Every this many grid points (and the last) of a later lap's stretch are checked to be on the
+#: first lap's road: 50 m apart on the 10 m grid, closer than any turn off a road.
+_ROAD_CHECK_EVERY = 5
+
+
+def _on_same_road(xy, lo: int, hi: int, ref_lo: int, ref_hi: int, tolerance_m: float) -> bool:
+    """Whether the path's grid points lo..hi are all within ``tolerance_m`` of points ref_lo..ref_hi."""
+    points = xy[np.unique(np.r_[np.arange(lo, hi, _ROAD_CHECK_EVERY), hi])]
+    gap, _ = cKDTree(xy[ref_lo:ref_hi + 1]).query(points, distance_upper_bound=tolerance_m)
+    return bool(np.isfinite(gap).all())
+
+
 def lap_boundaries(distance_m, elevation_m, slope, xy, lap_starts_m, min_length_m: float, smoothing: int,
                    tolerance_m=LAP_TOLERANCE_M):
     """Segment boundaries (grid indices) of a lap course: the first lap's, repeated on every lap.
 
     The first lap is cut by :func:`segment_boundaries`. On each later lap, each of its boundaries
     is put at the grid point of that lap nearest (horizontally) to the same place on the road,
-    looked for within :data:`LAP_SEARCH_FRACTION` of a lap of where the lap's length puts it; the
-    first boundary not within ``tolerance_m`` of the road of lap 1 (the lap leaves it: a finish
-    up another road) ends the repetition, and the rest of that lap is cut afresh. A last piece
-    shorter than ``min_length_m`` joins the segment before it. So every lap has the same segments
-    as far as it is the same road, and a plan can give each lap the same targets
-    (:func:`lap_segment_groups`).
+    looked for within :data:`LAP_SEARCH_FRACTION` of a lap of as far on from the boundary before
+    as on lap 1, and the lap's last segment ends where the lap does. A segment is repeated only
+    if its boundary is within ``tolerance_m`` of lap 1's and every 50 m of it within
+    ``tolerance_m`` of the road of its twin on lap 1; the first that is not (the lap leaves the
+    road: a finish up another road, or past the line) ends the repetition, and the rest of that
+    lap is cut afresh. A last piece shorter than ``min_length_m`` joins the segment before it.
+    So every lap has the same segments as far as it is the same road, and a plan can give each
+    lap the same targets (:func:`lap_segment_groups`). Laps shorter than ``min_length_m``: the
+    course is cut as one (:func:`segment_boundaries`), segments spanning laps.
 
     Parameters
     ----------
@@ -718,29 +734,32 @@ def lap_boundaries(distance_m, elevation_m, slope, xy, lap_starts_m, min_length_
     """
     d = np.asarray(distance_m, float)
     starts = [int(np.argmin(np.abs(d - s))) for s in lap_starts_m] + [d.size - 1]
-    first = segment_boundaries(d[:starts[1] + 1], elevation_m[:starts[1] + 1], slope[:starts[1] + 1],
-                               min_length_m, smoothing) if len(starts) > 2 else None
-    if first is None:
+    if len(starts) <= 2 or d[starts[1]] < min_length_m:
         return segment_boundaries(d, elevation_m, slope, min_length_m, smoothing)
+    first = segment_boundaries(d[:starts[1] + 1], elevation_m[:starts[1] + 1], slope[:starts[1] + 1],
+                               min_length_m, smoothing)
     bounds = list(first)
-    lap_cells = starts[1]
+    window = max(2, int(LAP_SEARCH_FRACTION * starts[1]))
     for k in range(1, len(starts) - 1):
         a, z = starts[k], starts[k + 1]
-        window = max(2, int(LAP_SEARCH_FRACTION * lap_cells))
-        last = a
-        for j in first[1:-1]:
-            expected = a + j
-            lo, hi = max(last + 1, expected - window), min(z, expected + window + 1)
-            if lo >= hi:
+        last, twin_last = a, 0  # the last boundary repeated on this lap, and its twin on lap 1
+        for twin in first[1:]:
+            if twin == first[-1]:  # the lap's end
+                i = z
+            else:
+                expected = last + (twin - twin_last)
+                lo, hi = max(last + 1, expected - window), min(z, expected + window + 1)
+                if lo >= hi:
+                    break
+                i, gap = _nearest_on_lap(xy, xy[twin], lo, hi)
+                if gap > tolerance_m:
+                    break
+            if not _on_same_road(xy, last, i, twin_last, twin, tolerance_m):
                 break
-            i, gap = _nearest_on_lap(xy, xy[j], lo, hi)
-            if gap > tolerance_m:
-                break
-            bounds.append(i)
-            last = i
-        else:
-            last = None  # every boundary repeated
-        if last is not None:  # the lap left the first lap's road: cut the rest afresh
+            if i != z:
+                bounds.append(i)
+            last, twin_last = i, twin
+        if last != z:  # the lap left the first lap's road: cut the rest afresh
             rest = segment_boundaries(d[last:z + 1], elevation_m[last:z + 1], slope[last:z + 1], min_length_m,
                                       smoothing)
             bounds.extend(int(r) + last for r in rest[1:-1])
@@ -762,8 +781,9 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
 
     A segment of a later lap is in the group of the first lap's segment that starts and ends
     within ``tolerance_m`` (horizontally) of the same places and whose mean grade is within
-    ``grade_tolerance``; every other segment is a group of its own. One lap (or a profile
-    without a map) gives ``0, 1, ..., n − 1``.
+    ``grade_tolerance``; every other segment is a group of its own. Groups are numbered from 0
+    without gaps, in the order of their first segment. One lap (or a profile without a map)
+    gives ``0, 1, ..., n − 1``.
 
     Parameters
     ----------
@@ -787,7 +807,7 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
                 & (np.abs(grade[lap1] - grade[j]) <= grade_tolerance))
         if near.any():
             groups[j] = groups[lap1[np.flatnonzero(near)[0]]]
-    return groups
+    return np.unique(groups, return_inverse=True)[1].astype(np.int64)
 
 
 def segment_table(course: pd.DataFrame, settings: CourseSettings) -> pd.DataFrame:

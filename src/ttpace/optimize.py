@@ -337,9 +337,12 @@ def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
     Skiba's form, is fastest when the tank is emptiest, so its optimum spends early; on Tokyo
     (Ganna, calm) its second lap is 2.2 % lower in power than its first, to gain 1.8 s, a gain
     that rests on the least certain part of the model (raced with no recovery below P0, or with
-    half of it at every energy, the free plan is 10.7 s and 6.5 s slower than the plan of the
+    half of it at every energy, the free plan is 11.3 s and 6.1 s slower than the plan of the
     same targets every lap: ``benchmarks/lap_balance.py``). Same targets every lap is also
-    what a rider can follow. ``settings["laps"]`` says which (``count``, ``targets``) and keeps
+    what a rider can follow. Where the rider starts a repeated segment empty,
+    :func:`optimise` still writes the exhausted power there
+    (:func:`held_to_exhausted_power_when_empty`): the plan then says what he can hold, not
+    the first lap's target. ``settings["laps"]`` says which (``count``, ``targets``) and keeps
     the free plan's time (``free_finish_time_s``). A course of one lap gives the same plan
     either way."""
     from . import pacing_rules
@@ -356,14 +359,21 @@ def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
     if laps == "free" and n_laps > 1:
         plan.settings = {**plan.settings, "laps": {"count": n_laps, "targets": "free"}}
     groups = lap_segment_groups(model.course, model.segments) if laps == "same" else np.arange(model.n_segments)
-    if groups.max() + 1 < model.n_segments:
+    if np.unique(groups).size < model.n_segments:
         tied = SameEveryLap(model, groups)
-        free_s = plan.finish_time_s
         start = tied.project(plan.power_w)
         same = refine(tied, Plan(start, _finish(tied, start), plan.method, plan.wall_time_s, plan.settings,
                                  plan.history))
         same = _refine_from_rules(tied, same, [(name, lambda rule=rule: _projected(tied, rule))
                                                for name, rule in starts])
+        if same.finish_time_s < plan.finish_time_s:
+            # Refinement finds local optima: the same targets can beat the free plan it started
+            # from (a helper's run: 5 of 36 riders x courses x models, by up to 0.5 s). The free
+            # optimum is then looked for from them, so that what the same targets cost is >= 0.
+            other = refine(model, Plan(tied.expand(same.power_w), same.finish_time_s, plan.method,
+                                       plan.wall_time_s, plan.settings, plan.history))
+            plan = other if other.finish_time_s < plan.finish_time_s else plan
+        free_s = min(plan.finish_time_s, same.finish_time_s)
         laps_done = {"count": n_laps, "targets": "same",
                      "groups": int(tied.n_segments), "free_finish_time_s": free_s}
         plan = Plan(tied.expand(same.power_w), same.finish_time_s, same.method, same.wall_time_s,
