@@ -307,7 +307,8 @@ def test_tokyo_laps_within_one_percent(shared_data):
     from ttpace.simulate import RaceModel
 
     repo = Path(__file__).resolve().parents[1]
-    course, segs, _ = build_course(shared_data / "courses" / "tokyo2020-men-itt.gpx")
+    course, segs, meta = build_course(shared_data / "courses" / "tokyo2020-men-itt.gpx")
+    assert meta["lap_starts_m"] == pytest.approx([0.0, 22110.0], abs=5.0)  # the course file says where
     rider = fit_rider(repo / "data/riders/ganna.mmp.csv", repo / "data/riders/ganna.yaml")
     model = RaceModel(course, segs, rider, ph.ModelParams(physics="realistic", fatigue="curve"),
                       read_card(repo / "data/riders/ganna.yaml"))

@@ -126,7 +126,7 @@ def _course(args):
     md = {"source": meta["source_file"], "sha256": meta["source_sha256"]}
     for kind, fig in (plots.course_figures(course, segments, name) if figures else {}).items():
         plots.save(fig, figures[kind], metadata=md)
-    print(json.dumps({k: meta[k] for k in ("total_length_m", "elevation_gain_m", "n_segments")}))
+    print(json.dumps({k: meta[k] for k in ("total_length_m", "elevation_gain_m", "n_segments", "lap_starts_m")}))
 
 
 def _require_suffix(option, path, suffix, why):

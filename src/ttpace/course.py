@@ -940,6 +940,7 @@ def build_course(path, settings: CourseSettings = CourseSettings()):
         "elevation_min_m": float(course["elevation_m"].min()),
         "elevation_max_m": float(course["elevation_m"].max()),
         "n_segments": int(len(segments)),
+        "lap_starts_m": [float(x) for x in lap_starts_m(course)],  # [0.0]: one lap
         "settings": settings.model_dump(),
         "warnings": warnings,
     }
