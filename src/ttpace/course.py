@@ -788,7 +788,7 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
     Parameters
     ----------
     course : DataFrame  the gridded course (``distance_m``, ``east_m``, ``north_m``)
-    segments : DataFrame  ``start_m, end_m, mean_grade``
+    segments : DataFrame  ``start_m, end_m`` (grades from the course's elevation at their ends)
     """
     n = len(segments)
     groups = np.arange(n)
@@ -798,7 +798,8 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
     d = course["distance_m"].to_numpy(float)
     east, north = course["east_m"].to_numpy(float), course["north_m"].to_numpy(float)
     a, z = segments["start_m"].to_numpy(float), segments["end_m"].to_numpy(float)
-    grade = segments["mean_grade"].to_numpy(float)
+    elevation = course["elevation_m"].to_numpy(float)
+    grade = (np.interp(z, d, elevation) - np.interp(a, d, elevation)) / (z - a)
     pa = np.column_stack([np.interp(a, d, east), np.interp(a, d, north)])
     pz = np.column_stack([np.interp(z, d, east), np.interp(z, d, north)])
     lap1 = np.flatnonzero(z <= starts[1] + tolerance_m)

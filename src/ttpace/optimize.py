@@ -6,7 +6,8 @@ speed) at each segment boundary are extended by every power level, dominated
 labels are dropped (one that is no earlier, with no more energy and no more
 speed, cannot lead anywhere better), and the fastest label at the line is the
 plan. Its powers are then refined continuously by moving watts between pairs of
-segments while the finishing time drops.
+segments while the finishing time drops. On a lap course the plan then gives each
+segment repeated lap to lap one power (``laps="same"``, :func:`best_plan`).
 
 Every finishing time reported is the simulator's time for the plan returned. Where
 no power level can get the rider over a segment (every label or every trial level
