@@ -1,5 +1,6 @@
 """Laps of a lap course: found from the track, and each lap's time, work and power."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -326,3 +327,40 @@ def test_tokyo_laps_within_one_percent(shared_data):
     cost_s = summary["finish_time_s"] - free_summary["finish_time_s"]
     assert 0 <= cost_s <= 0.001 * free_summary["finish_time_s"]
     assert summary["settings"]["laps"]["free_finish_time_s"] == pytest.approx(free_summary["finish_time_s"], abs=1e-6)
+
+
+def test_cli_a_two_lap_gpx_gets_the_same_targets_and_free_on_asking(tmp_path, capsys):
+    """From a GPX of two laps of a 3 km circuit (one hill) through `ttpace course` and `ttpace
+    optimize`: the course says where lap 2 starts, its segments repeat, the default plan gives
+    each repeat its twin's power and says so in its JSON, and `--laps free` plans each lap freely."""
+    from conftest import enu_to_latlon, write_gpx
+
+    from ttpace.cli import main as cli
+
+    d = np.arange(0.0, 6000.0 + 1e-9, 20.0)
+    r = 3000.0 / (2 * np.pi)
+    lat, lon = enu_to_latlon(r * np.sin(d / r), r * (1 - np.cos(d / r)))
+    gpx = write_gpx(tmp_path / "circuit.gpx", lat, lon, 500 + 25 * np.sin(2 * np.pi * d / 3000))
+    course = tmp_path / "circuit.parquet"
+    capsys.readouterr()
+    assert cli(["course", str(gpx), "--min-segment-length-m", "600", "-o", str(course)]) == 0
+    said = json.loads(capsys.readouterr().out)
+    assert said["lap_starts_m"] == pytest.approx([0.0, 3000.0], abs=5.0)
+    segs = pd.read_csv(tmp_path / "circuit.segments.csv")
+    n = len(segs) // 2
+    assert len(segs) == 2 * n and segs["start_m"].iloc[n:].to_numpy() == pytest.approx(
+        segs["start_m"].iloc[:n].to_numpy() + said["lap_starts_m"][1], abs=10.0)  # to the grid point
+    assert cli(["fit", "data/riders/ganna.mmp.csv", "-o", str(tmp_path / "r.json")]) == 0
+    plans = {}
+    for mode in ("same", "free"):
+        out = tmp_path / f"{mode}.csv"
+        assert cli(["optimize", "--course", str(course), "--rider", str(tmp_path / "r.json"), "--rider-card",
+                    "data/riders/ganna.yaml", "--laps", mode, "-o", str(out)]) == 0
+        plans[mode] = (pd.read_csv(out)["power_w"].to_numpy(), json.loads(out.with_suffix(".json").read_text()))
+    power, summary = plans["same"]
+    assert power[:n].tolist() == power[n:].tolist()
+    assert summary["settings"]["laps"]["count"] == 2 and summary["settings"]["laps"]["groups"] == n
+    free_power, free_summary = plans["free"]
+    assert free_summary["settings"]["laps"] == {"count": 2, "targets": "free"}
+    assert summary["settings"]["laps"]["free_finish_time_s"] == pytest.approx(free_summary["finish_time_s"], abs=1e-6)
+    assert free_summary["finish_time_s"] <= summary["finish_time_s"]
