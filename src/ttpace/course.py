@@ -775,7 +775,7 @@ def lap_boundaries(distance_m, elevation_m, slope, xy, lap_starts_m, min_length_
 LAP_GRADE_TOLERANCE = 0.005
 
 
-def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m=LAP_TOLERANCE_M,
+def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, starts_m=None, tolerance_m=LAP_TOLERANCE_M,
                        grade_tolerance=LAP_GRADE_TOLERANCE) -> np.ndarray:
     """Which segments repeat a segment of the first lap: one group number per segment.
 
@@ -789,10 +789,11 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
     ----------
     course : DataFrame  the gridded course (``distance_m``, ``east_m``, ``north_m``)
     segments : DataFrame  ``start_m, end_m`` (grades from the course's elevation at their ends)
+    starts_m : array [m], optional  the laps' starts, if known: :func:`lap_starts_m`
     """
     n = len(segments)
     groups = np.arange(n)
-    starts = lap_starts_m(course)
+    starts = lap_starts_m(course) if starts_m is None else np.asarray(starts_m, float)
     if starts.size < 2:
         return groups
     d = course["distance_m"].to_numpy(float)
@@ -811,13 +812,14 @@ def lap_segment_groups(course: pd.DataFrame, segments: pd.DataFrame, tolerance_m
     return np.unique(groups, return_inverse=True)[1].astype(np.int64)
 
 
-def segment_table(course: pd.DataFrame, settings: CourseSettings) -> pd.DataFrame:
+def segment_table(course: pd.DataFrame, settings: CourseSettings, starts_m=None) -> pd.DataFrame:
     """The course's segments: cut at extrema of elevation and slope (:func:`segment_boundaries`),
-    the first lap's repeated on every lap of a lap course (:func:`lap_boundaries`)."""
+    the first lap's repeated on every lap of a lap course (:func:`lap_boundaries`; ``starts_m``:
+    the laps' starts if known, else found, :func:`lap_starts_m`)."""
     d = course["distance_m"].to_numpy()
     e = course["elevation_m"].to_numpy()
     slope = course["slope_rad"].to_numpy()
-    starts = lap_starts_m(course)
+    starts = lap_starts_m(course) if starts_m is None else np.asarray(starts_m, float)
     if starts.size > 1:
         xy = course[["east_m", "north_m"]].to_numpy(float)
         b = lap_boundaries(d, e, slope, xy, starts, settings.min_segment_length_m, settings.slope_k)
@@ -927,7 +929,8 @@ def build_course(path, settings: CourseSettings = CourseSettings()):
     track = read_track(path)
     warnings = warn_gaps_and_spikes(track, settings)
     course = grid_course(track, settings)
-    segments = segment_table(course, settings)
+    starts_m = lap_starts_m(course)
+    segments = segment_table(course, settings, starts_m)
     if len(segments) > MAX_SEGMENTS:
         raise InputError(path, "", f"{len(segments):,} segments; ttpace refuses more than {MAX_SEGMENTS:,} (no rider "
                          "follows that many targets; raise course.min_segment_length_m)")
@@ -941,7 +944,7 @@ def build_course(path, settings: CourseSettings = CourseSettings()):
         "elevation_min_m": float(course["elevation_m"].min()),
         "elevation_max_m": float(course["elevation_m"].max()),
         "n_segments": int(len(segments)),
-        "lap_starts_m": [float(x) for x in lap_starts_m(course)],  # [0.0]: one lap
+        "lap_starts_m": [float(x) for x in starts_m],  # [0.0]: one lap
         "settings": settings.model_dump(),
         "warnings": warnings,
     }

@@ -356,10 +356,12 @@ def best_plan(model: RaceModel, levels, laps="same", **dp_kwargs) -> Plan:
     if "mean_grade" in model.segments.columns:  # the gradient rule needs the segments' grades
         starts.append(("the gradient rule", lambda: pacing_rules.gradient_rule(model)[:2]))
     plan = _refine_from_rules(model, plan, starts)
-    n_laps = int(lap_starts_m(model.course).size)
+    lap_starts = lap_starts_m(model.course)
+    n_laps = int(lap_starts.size)
     if laps == "free" and n_laps > 1:
         plan.settings = {**plan.settings, "laps": {"count": n_laps, "targets": "free"}}
-    groups = lap_segment_groups(model.course, model.segments) if laps == "same" else np.arange(model.n_segments)
+    groups = lap_segment_groups(model.course, model.segments, lap_starts) if laps == "same" \
+        else np.arange(model.n_segments)
     if np.unique(groups).size < model.n_segments:
         tied = SameEveryLap(model, groups)
         start = tied.project(plan.power_w)
