@@ -48,9 +48,12 @@ optimizer:
   tree: {n: 1000, k: 10}
 
 # The continuous bound (`ttpace bound`): the least time over every power profile, by direct
-# collocation (CasADi + IPOPT), once per plan (each plan records its gap to it). grid_m:
-# intervals of about 100 m, corners on their 10 m cells; null: one interval a 10 m grid cell.
-bound: {grid_m: 100.0, tol: 1.0e-8, max_iter: 3000, courses: null}
+# collocation (CasADi + IPOPT), once per plan of the courses and weathers named (each such
+# plan records its gap to it). grid_m: intervals of about 100 m, corners on their 10 m cells;
+# null: one interval a 10 m grid cell. The race-plan weather only: a bound takes 20-45 s on a
+# demo course alone, 72 of them (every weather, both models) added 25-50 min to this run;
+# weathers: null bounds every plan.
+bound: {grid_m: 100.0, tol: 1.0e-8, max_iter: 3000, courses: null, weathers: [calm]}
 
 # The paper's analyses (wind grid, random winds, rain, missed targets, strategies,
 # convergence) are reproduced with the paper's fatigue model; race plans, head-unit

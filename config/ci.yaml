@@ -35,6 +35,7 @@ team: {time_budget_s: 10.0, squad_time_budget_s: 2.0}
 # missed targets and form, not 20: 155 race days, a job of about half a minute.
 robust: {draws: 5}
 # The bounds the plans record their gap to on a coarser grid (corners still on their cells),
-# and on the demo loop only: a bound there took 30 s (372 IPOPT iterations), and the 32 of all
-# three courses would have doubled the run (twice over: CI runs the pipeline again on SLURM).
+# and on the demo loop only, in the race-plan weather as config.yaml has it: a bound there took
+# 30 s (372 IPOPT iterations), and the 32 of all three courses would have doubled the run
+# (twice over: CI runs the pipeline again on SLURM).
 bound: {grid_m: 200.0, courses: [demo-hilly-loop]}

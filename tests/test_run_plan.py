@@ -211,3 +211,22 @@ def test_a_team_file_dropped_in_adds_its_plans_on_every_course(run_dir, caplog):
 def test_bound_courses_naming_a_course_not_in_the_run_is_refused(run_dir):
     with pytest.raises(InputError, match="bound.courses: nowhere is not a course of the run"):
         plan_run(small_config(bound={"courses": ["nowhere"]}), NO_SHARED)
+
+
+def test_bound_weathers_naming_a_weather_not_in_the_run_is_refused(run_dir):
+    with pytest.raises(InputError, match="bound.weathers: stormy is not a weather of the run"):
+        plan_run(small_config(bound={"weathers": ["stormy"]}), NO_SHARED)
+
+
+@pytest.mark.parametrize(("bound", "expected"), [
+    ({}, {("demo-park-loop", "calm"), ("demo-park-loop", "windy"), ("flat", "calm")}),
+    ({"weathers": ["calm"]}, {("demo-park-loop", "calm"), ("flat", "calm")}),
+    ({"courses": ["flat"], "weathers": ["windy"]}, set()),
+    ({"courses": ["demo-park-loop"], "weathers": ["calm", "windy"]},
+     {("demo-park-loop", "calm"), ("demo-park-loop", "windy")}),
+])
+def test_the_plans_bounded_are_those_both_bound_courses_and_bound_weathers_name(run_dir, bound, expected):
+    run = plan_run(small_config(bound=bound), NO_SHARED)
+    got = {(c, w) for c in run.courses for w in run.weathers_for(c) if run.bounded(c, w)}
+    assert got == expected
+    assert not run.bounded("tokyo2020-men-itt", "calm")  # a course of no plan: never bounded

@@ -118,6 +118,16 @@ class RunPlan:
                 if not (self.is_profile_course(course) and (spec.get("wind_speed_mps", 0) > 0 or spec.get("forecast")))
                 and (not spec.get("courses") or course in spec["courses"])]
 
+    def bounded(self, course: str, weather: str) -> bool:
+        """Whether the plans of ``course`` in ``weather`` get their bound (bound.courses and
+        bound.weathers): not on a course only the convergence study brings in (its Tokyo bound
+        would take longer than the rest of the run), nor in a forecast's weather (the bound has
+        no time-varying weather, and refuses it)."""
+        spec = self.config["bound"]
+        return (course in self.courses and not self.forecast_file(weather)
+                and (spec["courses"] is None or course in spec["courses"])
+                and (spec["weathers"] is None or weather in spec["weathers"]))
+
     def forecast_file(self, weather: str) -> list[str]:
         """The forecast file a weather scenario races, as a job's input ([] for constant weather)."""
         spec = self.weather[weather]
@@ -305,6 +315,10 @@ def plan_run(config: dict, environ=None) -> RunPlan:
     _warn_of_entries_found_nowhere(resolved, race_days, found_riders, {**found_courses, **shared_courses},
                                    shared_data, race_results)
     weather = _select(resolved["weather"], resolved["weathers"], "weathers")
+    unknown = [w for w in resolved["bound"]["weathers"] or [] if w not in weather]
+    if unknown:
+        raise InputError("config", "bound.weathers", f"{unknown[0]} is not a weather of the run (its weathers: "
+                         f"{', '.join(weather)})")
     team_files, rosters, fit_cards = _teams(resolved, found_riders)
     return RunPlan(
         config=resolved, course_files=course_files, courses=courses, rider_cards=rider_cards, riders=riders,

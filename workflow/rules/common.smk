@@ -64,19 +64,10 @@ wildcard_constraints:
 
 
 def plan_bound(folder, ext):
-    """The bound a plan job reads (workflow/rules/bounds.smk): for the plans of the run's
-    courses; none for a plan of a course only the convergence study brings in (its Tokyo
-    bound would take longer than the rest of the run), nor for a forecast's weather, nor for
-    a course that bound.courses leaves out."""
+    """The bound a plan job reads (workflow/rules/bounds.smk), for the plans RUN.bounded says."""
 
     def bound_file(wildcards):
-        # A forecast's weather: the bound has no time-varying weather, and refuses it.
-        bounded = config["bound"]["courses"]
-        if (
-            wildcards.course not in RUN.courses
-            or RUN.forecast_file(wildcards.weather)
-            or (bounded is not None and wildcards.course not in bounded)
-        ):
+        if not RUN.bounded(wildcards.course, wildcards.weather):
             return []
         return f"results/{folder}/{wildcards.rider}/{wildcards.course}/{wildcards.weather}.{ext}"
 

@@ -41,6 +41,16 @@ $defs:
         description: 'The courses whose plans the pipeline bounds; null: every course of the run (a bound
           costs a plan''s time or more).'
         title: Courses
+      weathers:
+        anyOf:
+        - items:
+            type: string
+          type: array
+        - type: 'null'
+        default: null
+        description: 'The weathers whose plans the pipeline bounds; null: every weather of the run (a
+          forecast''s never: the bound''s air is steady).'
+        title: Weathers
     title: BoundConfig
     type: object
   ConvergenceConfig:

@@ -208,6 +208,8 @@ class BoundConfig(_Section):
                           "never a number.")
     courses: list[str] | None = Field(None, description="The courses whose plans the pipeline bounds; null: "
                                       "every course of the run (a bound costs a plan's time or more).")
+    weathers: list[str] | None = Field(None, description="The weathers whose plans the pipeline bounds; null: "
+                                       "every weather of the run (a forecast's never: the bound's air is steady).")
 
 
 class WindGridConfig(_Section):
