@@ -24,7 +24,7 @@ USER_COMMANDS = ["course", "fit", "mmp", "aero", "optimize", "team", "bound", "s
                  "validate"]
 PIPELINE_STEPS = ["riders-report", "study", "plot-strategies", "plot-plan-vs-curve", "laps", "convergence",
                   "convergence-gather", "race-plan", "rider-assumptions", "validation-gather", "studies-tables",
-                  "robust-report", "plans-table", "team-study", "report-index"]
+                  "robust-report", "plans-table", "bound-study", "team-study", "report-index"]
 
 
 def _subcommands(parser):

@@ -230,3 +230,15 @@ def test_the_plans_bounded_are_those_both_bound_courses_and_bound_weathers_name(
     got = {(c, w) for c in run.courses for w in run.weathers_for(c) if run.bounded(c, w)}
     assert got == expected
     assert not run.bounded("tokyo2020-men-itt", "calm")  # a course of no plan: never bounded
+
+
+def test_the_bound_study_runs_where_its_rider_and_course_are_and_its_race_is_bounded(run_dir):
+    study = {"rider": "ganna", "course": "demo-park-loop"}
+    files = ["results/report/tables/bound-gap.md", "results/report/figures/bound-gap.png",
+             "results/report/figures/bound-profile.png"]
+    run = plan_run(small_config(bound={"study": study}), NO_SHARED)
+    assert run.bound_study_files() == files and set(files) <= set(run.all_targets())
+    assert run.bound_study_inputs()["bound"] == "results/bounds/ganna/demo-park-loop/calm.json"
+    assert plan_run(small_config(), NO_SHARED).bound_study_files() == []  # demo-hilly-loop: not in the run
+    assert plan_run(small_config(bound={"study": study, "weathers": ["windy"]}), NO_SHARED).bound_study_files() == []
+    assert plan_run(small_config(bound={"study": {**study, "rider": "x"}}), NO_SHARED).bound_study_files() == []

@@ -35,6 +35,7 @@ groups:
   rain_table: studies
   strategies_figure: studies
   race_plan_missed_targets: studies
+  bound_study: studies
   plan_vs_curve_figure: report
   laps_table: report
   plans_table: report

@@ -223,6 +223,28 @@ class RunPlan:
                 "results/report/tables/robust.md", "results/report/figures/robust.png",
                 f"results/report/race-plans/robust-plan-{rider}-{course}.png"]
 
+    def bound_study_files(self) -> list[str]:
+        """The bound study's table and figures (bound.study: one rider and course, if in the run
+        and its race-plan weather's plans are bounded; workflow/rules/bounds.smk)."""
+        p = self.config["bound"]["study"]
+        rider, course, weather = p["rider"], p["course"], self.race_plan_weather
+        if rider not in self.riders or course not in self.courses or weather not in self.weathers_for(course) \
+                or not self.bounded(course, weather):
+            return []
+        return ["results/report/tables/bound-gap.md", "results/report/figures/bound-gap.png",
+                "results/report/figures/bound-profile.png"]
+
+    def bound_study_inputs(self) -> dict:
+        """The bound study's inputs: the course, the rider, the bound and the plan of its race."""
+        p = self.config["bound"]["study"]
+        rider, course, weather = p["rider"], p["course"], self.race_plan_weather
+        return {"course": f"results/courses/{course}.parquet", "segments": f"results/courses/{course}.segments.csv",
+                "rider": f"results/riders/{rider}.json", "card": self.rider_cards.get(rider, []),
+                "bound": f"results/bounds/{rider}/{course}/{weather}.json",
+                "bound_profile": f"results/bounds/{rider}/{course}/{weather}.csv",
+                "plan": f"results/plans/{rider}/{course}/{weather}.csv",
+                "plan_trace": f"results/plans/{rider}/{course}/{weather}.trace.parquet"}
+
     def export_files(self) -> list[str]:
         return [f for r in self.riders for c in self.race_plan_courses() for f in self.head_unit_files(r, c)]
 
@@ -236,13 +258,15 @@ class RunPlan:
                 + ["results/report/figures/validation.png"]
                 + self.race_plan_files()
                 + [f for f in self.team_study_files() if f.endswith(".png")]
-                + [f for f in self.robust_files() if f.endswith(".png")])
+                + [f for f in self.robust_files() if f.endswith(".png")]
+                + [f for f in self.bound_study_files() if f.endswith(".png")])
 
     def table_targets(self) -> list[str]:
         return ([f"results/report/tables/{t}.md" for t in RUN_TABLES]
                 + [f for f in self.convergence_files() if f.endswith(".md")]
                 + [f for f in self.team_study_files() if f.endswith(".md")]
-                + [f for f in self.robust_files() if f.endswith(".md")])
+                + [f for f in self.robust_files() if f.endswith(".md")]
+                + [f for f in self.bound_study_files() if f.endswith(".md")])
 
     def all_targets(self) -> list[str]:
         return ([f"results/courses/{c}.parquet" for c in self.courses]

@@ -268,9 +268,11 @@ rule report_index:
     params:
         # The captions give the run's numbers (winds, races, draws, n): the sections they quote.
         settings=settings(
+            "bound",
             "course",
             "model",
             "optimizer",
+            "robust",
             "studies",
             "validation",
             weather=RUN.race_plan_weather,

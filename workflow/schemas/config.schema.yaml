@@ -51,7 +51,61 @@ $defs:
         description: 'The weathers whose plans the pipeline bounds; null: every weather of the run (a
           forecast''s never: the bound''s air is steady).'
         title: Weathers
+      study:
+        $ref: '#/$defs/BoundStudyConfig'
     title: BoundConfig
+    type: object
+  BoundStudyConfig:
+    additionalProperties: false
+    description: 'The report''s study of the paper''s own limits: few segments and few power levels, measured
+
+      as the segment plan''s distance to the continuous bound (issue 34).'
+    properties:
+      rider:
+        default: ganna
+        description: Rider of the study (one of the run's; the study is left out if not).
+        title: Rider
+        type: string
+      course:
+        default: demo-hilly-loop
+        description: 'Course of the study (one of the run''s whose race-plan weather is bounded: bound.courses
+          and bound.weathers; the study is left out if not).'
+        title: Course
+        type: string
+      segment_counts:
+        default:
+        - 5
+        - 10
+        - 20
+        - 40
+        - 80
+        description: 'Numbers of equal segments of each segmentation, beside the course''s own segments
+          (5, 10, 20, 40, 80 are nested: each cuts where the one before does, so the exact optimum can
+          only improve along them).'
+        items:
+          maximum: 1000
+          minimum: 1
+          type: integer
+        minItems: 1
+        title: Segment Counts
+        type: array
+      level_counts:
+        default:
+        - 3
+        - 5
+        - 9
+        - 17
+        description: 'Numbers of power levels of the dynamic programme alone (the levels span optimizer.levels''
+          CP fractions; 3, 5, 9, 17 are nested: each set holds the one before, so the exact optimum can
+          only improve along them).'
+        items:
+          maximum: 64
+          minimum: 2
+          type: integer
+        minItems: 1
+        title: Level Counts
+        type: array
+    title: BoundStudyConfig
     type: object
   ConvergenceConfig:
     additionalProperties: false

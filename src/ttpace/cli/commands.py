@@ -360,6 +360,18 @@ STEPS = [
                 TABLE.but("output stem: STEM.csv and STEM.md"),
             ]),
 
+    Command("bound-study", steps.bound_study, "the segment plan's gap to the continuous bound as its segments "
+            "and power levels grow (bound.study), and the plan against the bound's profile", files=[
+                *MODEL_FILES,
+                input_file("--bound", required=True, help="the bound's JSON (`ttpace bound -o`; its profile CSV "
+                           "beside it) of the same rider, course and weather"),
+                input_file("--plan", required=True, help="the pipeline's plan CSV of that race (its JSON and trace "
+                           "beside it), drawn against the bound's profile"),
+                TABLE, FIGURE.but("the gap's figure, path without extension (PNG and SVG)"),
+                output_file("--profile-figure", required=True, help="the plan against the bound's profile, path "
+                            "without extension (PNG and SVG)"),
+            ], extra=[*MODEL_OPTIONS, NAME]),
+
     Command("team-study", steps.team_study, "a team's studies: its plan against its baselines and its variants "
             "(no drops, counted rider 3, the drafting range's ends)", files=[
                 input_file("--plan", required=True, help="the team's plan folder (`ttpace team`)"),

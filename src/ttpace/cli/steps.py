@@ -172,6 +172,39 @@ def studies_tables(args):
         write_csv_md(table, out / name)
 
 
+def bound_study(args):
+    import pandas as pd
+
+    from ttpace.analysis.bound_study import gap_by_segments_and_levels
+    from ttpace.base.tables import write_csv_md
+    from ttpace.inputs.course import read_course
+    from ttpace.outputs import bound_figures, plots
+    from ttpace.planning.bound_gap import read_bound_for, read_bound_profile
+    from ttpace.planning.plans import race_model
+
+    plan_json, trace = Path(args.plan).with_suffix(".json"), Path(args.plan).with_suffix(".trace.parquet")
+    inputs = model_inputs(args)
+    check_paths({**inputs, "--bound": args.bound, "--bound (its profile)": Path(args.bound).with_suffix(
+        ".csv"), "--plan": args.plan, "--plan (JSON)": plan_json, "--plan (trace)": trace},
+        {"--table": output_path(args.table, ".csv"), "--figure": output_path(args.figure, ".png"),
+         "--profile-figure": output_path(args.profile_figure, ".png")})
+    cfg = config_of(args)
+    params = run_params(args, cfg)
+    model = race_model(args.course, args.rider, args.rider_card, inputs["--segments"], params)
+    bound = read_bound_for(args.bound, model, {"course": args.course, "rider": args.rider,
+                                               "rider_card": args.rider_card})
+    study = cfg.bound.study
+    df = gap_by_segments_and_levels(args.course, args.rider, args.rider_card, inputs["--segments"], params,
+                                    cfg.optimizer,
+                                    float(bound["finish_time_s"]), study.segment_counts, study.level_counts)
+    write_csv_md(df, Path(args.table))
+    plots.save(bound_figures.gap_by_segments_and_levels(df, args.name), Path(args.figure))
+    plan = pd.read_csv(args.plan)
+    course, _ = read_course(args.course)
+    plots.save(bound_figures.plan_against_bound(course, plan, pd.read_parquet(trace), read_bound_profile(args.bound),
+                                                args.name), Path(args.profile_figure))
+
+
 def team_study(args):
     from ttpace.base.tables import write_csv_md
     from ttpace.outputs import plots

@@ -40,6 +40,10 @@ def index_sections(cfg) -> list[tuple[str, str, str, str]]:
         ("Tree search convergence", "convergence", "", "The paper's tree search at n = "
          f"{', '.join(f'{n:,}' for n in conv.n)} ({conv.repeats} seeds each, k = {cfg.optimizer.tree.k}) "
          "against DP with refinement."),
+        ("How far from the best possible", "bound-", "", "The plan's gap to the continuous bound (the least "
+         f"time over every power profile, ttpace bound) as its segments and power levels grow, for "
+         f"{cfg.bound.study.rider} on {cfg.bound.study.course} in {cfg.report.race_plan_weather} weather, and the "
+         "plan against the bound's profile over the course."),
         ("Validation", "validation", "", "Predicted against real finishing times on the real courses: "
          f"{cfg.validation.samples:,} Monte Carlo draws per race, rider and model."),
         ("Plans that hold up", "robust", "", f"The {cfg.robust.pipeline.objective} plan of "

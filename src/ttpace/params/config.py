@@ -28,6 +28,7 @@ import yaml
 from pydantic import BaseModel, Field, ValidationError, model_validator
 
 from ttpace.base.errors import InputError
+from ttpace.params.bound_study_config import BoundStudyConfig
 from ttpace.params.forecast_config import ForecastKeys
 from ttpace.params.quantities import (
     RELATIVE_HUMIDITY,
@@ -210,6 +211,7 @@ class BoundConfig(_Section):
                                       "every course of the run (a bound costs a plan's time or more).")
     weathers: list[str] | None = Field(None, description="The weathers whose plans the pipeline bounds; null: "
                                        "every weather of the run (a forecast's never: the bound's air is steady).")
+    study: BoundStudyConfig = Field(default_factory=BoundStudyConfig)
 
 
 class WindGridConfig(_Section):
