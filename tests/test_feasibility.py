@@ -254,3 +254,39 @@ def test_optimize_says_a_plan_of_the_papers_model_is_beyond_the_curve_too(tmp_pa
     assert f"it is beyond the rider's fitted curve too, {hard['ratio'] * 100:.1f} % of it for " \
            f"{hard['duration_s'] // 60:.0f}:{hard['duration_s'] % 60:02.0f} (fatigue model paper)" in err
     assert "the curve it keeps within" not in err
+
+
+# ------------------------------------------------------------------ the curve model's own energy
+
+
+def _efforts(*pieces):
+    """(end times [s], powers [W]) of 1 s steps of (power, seconds) pieces."""
+    p = np.concatenate([np.full(int(n), float(w)) for w, n in pieces])
+    return np.arange(1, p.size + 1, dtype=float), p
+
+
+@pytest.mark.parametrize("rest_s", [120, 300, 600])
+def test_two_efforts_at_the_curve_pass_within_curve_and_fail_the_energy_check(rest_s):
+    """The issue's counter-example: two 3-min efforts at the curve's 3-min power with minutes at
+    0 W between them. No window of either is above the curve, so within_curve passes; the curve
+    model's own tank is empty after the first (its drain at P(180 s) empties it in exactly
+    180 s) and recovers only a part in the rest, so the second takes it below empty."""
+    p3 = float(omni_pd_power(180.0, *(RIDER[k] for k in ("cp_w", "w_prime_j", "pmax_w", "a_w"))))
+    t, p = _efforts((p3, 180), (0.0, rest_s), (p3, 180))
+    assert fz.within_curve(fz.hardest_effort(t, p, RIDER))
+    check = fz.curve_energy_check(t, p, 10.0 * t, RIDER)
+    assert not check["holds"] and check["lowest_energy"] < -0.1
+    assert 10.0 * (180 + rest_s) < check["empty_at_m"] <= 10.0 * (360 + rest_s)  # in the second effort
+
+
+@pytest.mark.parametrize("tau_s", [60.0, 600.0, 1800.0])
+def test_the_energy_check_is_the_closed_form_at_constant_power(tau_s):
+    """Above the tangent power (durations up to an hour) the curve model drains 1/T(P) per
+    second: at P(τ) for 0.9 τ the tank holds exactly 0.1, and for τ it is exactly empty
+    (1e-9: rounding of a sum of τ steps)."""
+    p = float(omni_pd_power(tau_s, *(RIDER[k] for k in ("cp_w", "w_prime_j", "pmax_w", "a_w"))))
+    t, power = _efforts((p, 0.9 * tau_s))
+    assert fz.curve_energy_check(t, power, t, RIDER)["lowest_energy"] == pytest.approx(0.1, abs=1e-9)
+    t, power = _efforts((p, tau_s))
+    full = fz.curve_energy_check(t, power, t, RIDER)
+    assert full["lowest_energy"] == pytest.approx(0.0, abs=1e-9) and full["holds"] and full["empty_at_m"] is None

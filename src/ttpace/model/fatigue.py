@@ -208,7 +208,7 @@ def exhausted_power_w(rider: dict, model: str) -> float:
     return float(rider["cp_w"])
 
 
-def energy_after(power_w, duration_s, rider: dict, model: str, rates_fn=None):
+def energy_after(power_w, duration_s, rider: dict, model: str, rates_fn=None, path=False):
     """Energy after riding constant-power pieces from E = 1, solved exactly piece by piece.
 
     Within a piece ``dE/dt = r_c + r_l (1 − E)`` is linear, so ``1 − E`` relaxes
@@ -223,13 +223,15 @@ def energy_after(power_w, duration_s, rider: dict, model: str, rates_fn=None):
     Returns
     -------
     (final, lowest) : arrays of E at the end and the lowest E at any piece end [-],
-        unclipped below 0 (E is clipped at 1 as in the kernel).
+        unclipped below 0 (E is clipped at 1 as in the kernel); with ``path``, (E at each
+        piece's end, shape (n, pieces), lowest).
     """
     p = np.atleast_2d(np.asarray(power_w, float))
     d = np.broadcast_to(np.atleast_2d(np.asarray(duration_s, float)), p.shape)
     rc, rl = (rates_fn or (lambda x: rates(x, rider, model)))(p)
     x = np.zeros(p.shape[0])  # 1 − E
     lowest = np.ones(p.shape[0])
+    ends = np.empty(p.shape) if path else None
     for j in range(p.shape[1]):
         c, r, h = rc[:, j], rl[:, j], d[:, j]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -238,7 +240,9 @@ def energy_after(power_w, duration_s, rider: dict, model: str, rates_fn=None):
         x = np.where(r > 0, relaxed, x - c * h)
         x = np.maximum(x, 0.0)
         lowest = np.minimum(lowest, 1.0 - x)
-    return 1.0 - x, lowest
+        if path:
+            ends[:, j] = 1.0 - x
+    return (ends if path else 1.0 - x), lowest
 
 
 def worst_on_off_ratio(rider: dict, duration_s: float, model="curve", rates_fn=None, n_off=41, n_frac=39,

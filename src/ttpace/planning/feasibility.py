@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ttpace.model.fatigue import energy_after
 from ttpace.model.power_models import omni_pd_power
 from ttpace.planning import pacing_rules
 
@@ -112,6 +113,33 @@ def within_curve(hardest: dict, tolerance=SIMULATOR_ERROR) -> bool:
     return bool(hardest["ratio"] <= 1.0 + tolerance)
 
 
+#: How far below empty the curve model's energy may go before a plan fails its check [-, of
+#: the tank]: the kernel cuts its step where E reaches 0 (within 1 % of a step, a fraction of
+#: a 10 m cell at the planned power), so a plan made with ``curve`` ends a cell at most that
+#: far past empty; 1e-3 of W' (34 J of Ganna's) covers it, and an impossible plan (two
+#: 3-min efforts at the curve with minutes at 0 W between them) is tenths below.
+CURVE_ENERGY_TOLERANCE = 1e-3
+
+
+def curve_energy_check(time_s, power_w, distance_m, rider: dict) -> dict:
+    """The plan's powers (a trace: cell end times [s], each cell's power [W] and end [m])
+    through the curve-consistent model's own energy ODE, solved exactly cell by cell from a
+    full tank with no exhausted cap (:func:`ttpace.model.fatigue.energy_after`): its lowest
+    energy [-], where it first falls below empty (``empty_at_m``, null if never) and whether
+    the plan ``holds`` (never below ``-CURVE_ENERGY_TOLERANCE``), whatever fatigue model made
+    the plan. :func:`within_curve` is necessary, not sufficient: two 3-min efforts at the
+    curve's 3-min power with minutes at 0 W between them pass it and empty this tank."""
+    t = np.asarray(time_s, float)
+    if t.size == 0:
+        return {"lowest_energy": 1.0, "empty_at_m": None, "holds": True, "tolerance": CURVE_ENERGY_TOLERANCE}
+    energy, _ = energy_after(power_w, np.diff(np.concatenate([[0.0], t])), rider, "curve", path=True)
+    energy = energy[0]
+    below = np.flatnonzero(energy < -CURVE_ENERGY_TOLERANCE)
+    return {"lowest_energy": float(energy.min()),
+            "empty_at_m": float(np.asarray(distance_m, float)[below[0]]) if below.size else None,
+            "holds": not below.size, "tolerance": CURVE_ENERGY_TOLERANCE}
+
+
 def plan_checks(model, powers, trace=None) -> dict:
     """Every plan-JSON key of the feasibility check and the pacing rules, for one plan.
 
@@ -137,6 +165,8 @@ def plan_checks(model, powers, trace=None) -> dict:
     return {
         "hardest_effort": hardest,
         "within_curve": within_curve(hardest),
+        "curve_energy": curve_energy_check(t, trace["power_w"].to_numpy(float), trace["distance_m"].to_numpy(float),
+                                           model.rider),
         "against_record": against_record(t, trace["power_w"].to_numpy(float), model.rider),
         "simulator_error": SIMULATOR_ERROR,
         "fatigue_model": model.params.fatigue,

@@ -15,7 +15,8 @@ from ttpace.planning.plans import power_variation
 
 def plans_summary_table(plan_paths) -> pd.DataFrame:
     """One row a plan (``RIDER/COURSE/WEATHER.csv`` with its JSON beside it): its time and
-    its checks, for the report: the hardest effort against the rider's curve, the time
+    its checks, for the report: the hardest effort against the rider's curve, the curve
+    model's own energy (:func:`ttpace.planning.feasibility.curve_energy_check`), the time
     saved on the two pacing rules, the power's variation (:func:`power_variation`), the
     time corners cost, the metres coasted, and the gap to the continuous bound."""
     rows = []
@@ -28,6 +29,9 @@ def plans_summary_table(plan_paths) -> pd.DataFrame:
             "finish_time_s": summary.get("finish_time_s"),
             "hardest_effort_s": hardest.get("duration_s"), "hardest_effort_ratio": hardest.get("ratio"),
             "within_curve": summary.get("within_curve"),
+            # the curve model's own tank, whatever model made the plan: null for a plan made before it
+            "curve_energy_holds": (summary.get("curve_energy") or {}).get("holds"),
+            "curve_empty_at_m": (summary.get("curve_energy") or {}).get("empty_at_m"),
             "record_ratio": (summary.get("against_record") or {}).get("ratio"),
             "saved_vs_even_s": summary.get("saved_vs_even_s"),
             "saved_vs_gradient_rule_s": summary.get("saved_vs_gradient_rule_s"),
