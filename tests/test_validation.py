@@ -66,7 +66,8 @@ def closed_form_setup(cda_sd):
 def monte_carlo(cda_sd, n=2000, seed=7):
     setup, inputs = closed_form_setup(cda_sd)
     draws = MC.draw(inputs, n, np.random.default_rng(seed))
-    times, cps = MC.race_draws(setup, draws, np.array([POWER_W]), RIDER["cp_w"])
+    # At the power given (the draws' CP is the nominal): the closed form's race.
+    times, cps, _ = MC.race_draws(setup, draws, np.array([POWER_W]), RIDER["cp_w"], ride="cp-scaled")
     return draws, times
 
 
@@ -118,7 +119,7 @@ def test_a_draw_with_given_air_races_the_same_as_the_model_given_that_air():
     setup = MC.RaceSetup("synthetic", None, flat_course(), segments, card, None, RIDER, params)
     values = {"mass_kg": MASS_KG, "bike_mass_kg": BIKE_KG, "cda_m2": CDA_M2, "crr": CRR,
               "drivetrain_efficiency": ETA, **HOT_HUMID_DAY}
-    times, _ = MC.race_draws(setup, pd.DataFrame([values]), np.array([POWER_W]), RIDER["cp_w"])
+    times, _, _ = MC.race_draws(setup, pd.DataFrame([values]), np.array([POWER_W]), RIDER["cp_w"], ride="cp-scaled")
     by_hand = RaceModel(flat_course(), segments, RIDER, ModelParams(
         start_speed_mps=v, mass_kg=MASS_KG, bike_mass_kg=BIKE_KG, cda_m2=CDA_M2, crr=CRR, drivetrain_efficiency=ETA,
         temperature_c=30.0, pressure_hpa=1000.0, relative_humidity=0.9), card)
@@ -266,11 +267,12 @@ def test_realistic_grip_moves_a_cornering_race_and_its_tornado_bar(wet):
     grip = next(x for x in inputs if x.name == key)
     base = MC.nominal_values(inputs)
     plan_w = np.full(3, setup.fit["cp_w"])
-    t, _ = MC.race_draws(setup, pd.DataFrame([{**base, key: float(grip.at(q))} for q in (0.05, 0.95)]), plan_w,
-                        setup.fit["cp_w"])
-    t_mu, _ = MC.race_draws(setup, pd.DataFrame([{**base, "static_friction": mu, "wet_static_friction": mu_wet}
-                                                for mu, mu_wet in ((0.7, 0.45), (0.9, 0.65))]), plan_w,
-                           setup.fit["cp_w"])
+    # At the plan's watts, so that only the grip moves the time.
+    t, _, _ = MC.race_draws(setup, pd.DataFrame([{**base, key: float(grip.at(q))} for q in (0.05, 0.95)]), plan_w,
+                           setup.fit["cp_w"], ride="cp-scaled")
+    t_mu, _, _ = MC.race_draws(setup, pd.DataFrame([{**base, "static_friction": mu, "wet_static_friction": mu_wet}
+                                                   for mu, mu_wet in ((0.7, 0.45), (0.9, 0.65))]), plan_w,
+                              setup.fit["cp_w"], ride="cp-scaled")
     assert np.isfinite(t).all() and np.isfinite(t_mu).all()
     # Two 15 m hairpins braked into and out of: the 5-95 % grip range (about +-0.8 m/s² around the
     # limit) moves the corner speed v = sqrt(r a) by about +-7 %, 4-6 s here; 0.1 s is far below that
@@ -278,8 +280,8 @@ def test_realistic_grip_moves_a_cornering_race_and_its_tornado_bar(wet):
     assert t[0] - t[1] > 0.1
     # Static friction is not read by the realistic profile: the same time to the last bit.
     assert t_mu[0] == t_mu[1]
-    nominal_s, _ = MC.race_draws(setup, pd.DataFrame([base]), plan_w, setup.fit["cp_w"])
-    bars = MC.tornado(setup, inputs, plan_w, setup.fit["cp_w"], nominal_s[0]).set_index("input")
+    nominal_s, _, _ = MC.race_draws(setup, pd.DataFrame([base]), plan_w, setup.fit["cp_w"], ride="cp-scaled")
+    bars = MC.tornado(setup, inputs, plan_w, setup.fit["cp_w"], nominal_s[0], ride="cp-scaled").set_index("input")
     assert bars.loc[key, "swing_s"] == pytest.approx(t[0] - t[1], rel=1e-12)
 
 
@@ -782,3 +784,57 @@ def test_a_rider_without_priors_is_named_with_the_priors_file():
         MC.build_inputs(setup, priors)
     assert str(err.value).startswith(f"{REPO / 'data/input-priors.yaml'}: riders.ganna: missing") and \
         "a prior for each parameter the card fixes" in str(err.value)
+
+
+# ---------------------------------------------------------------- how a draw rides the plan
+
+
+def _steady_speed_at(power_w, cda_m2=CDA_M2):
+    return sopt.brentq(lambda v: 0.5 * RHO * cda_m2 * v**3 + CRR * (MASS_KG + BIKE_KG) * ph.G_MPS2 * v
+                       - ETA * power_w, 0.1, 40.0)
+
+
+def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
+    """highest-lasting: on a flat straight road a one-target plan is ridden at the power that
+    empties the rider exactly at the line, L / v(P) = T(P), with v the cubic's steady speed and T
+    the curve's time to exhaustion (the curve model drains 1/T(P) a second at powers held up to
+    an hour). The rider starts at v(P), so the race is at one speed. 1e-3: the simulator's time
+    error (2e-4) and the search's 2^-15 of its bracket in power, far below a watt's effect."""
+    from ttpace.model.fatigue import curve_time_to_exhaustion_s
+
+    p_star = sopt.brentq(lambda p: LENGTH_M / _steady_speed_at(p) - float(curve_time_to_exhaustion_s(
+        np.array([p]), RIDER)[0]), RIDER["cp_w"], RIDER["pmax_w"] - 1)
+    card = RiderCard(Path("synthetic.yaml"), "synthetic", MASS_KG, BIKE_KG, CDA_M2, crr=CRR)
+    params = ModelParams(physics="realistic", air_density_kgpm3=RHO, start_speed_mps=_steady_speed_at(p_star))
+    segments = pd.DataFrame({"segment_id": [1], "start_m": [0.0], "end_m": [LENGTH_M]})
+    setup = MC.RaceSetup("synthetic", None, flat_course(), segments, card, None, RIDER, params)
+    _, inputs = closed_form_setup(0.0)
+    times, _, multiples = MC.race_draws(setup, pd.DataFrame([MC.nominal_values(inputs)]), np.array([POWER_W]),
+                                        RIDER["cp_w"])
+    assert multiples[0] * POWER_W == pytest.approx(p_star, rel=1e-3)
+    assert times[0] == pytest.approx(LENGTH_M / _steady_speed_at(p_star), rel=1e-3)
+
+
+def test_a_draw_with_less_w_prime_rides_below_the_cp_scaled_plan_and_is_faster():
+    """The issue's case: a draw of the same CP and less W' (a low 4-min point). Scaled by CP it
+    rides the nominal plan as it is, runs dry before the line and crawls home at the exhausted
+    power; the lasting multiple is below 1, never empties, and is faster. Just above it the
+    rider empties (the search's bracket is 2^-15 of about 2: 1e-3 is well past it)."""
+    from ttpace.model.race_model import RaceModel
+    from ttpace.planning.pacing_rules import even_pacing
+
+    card = RiderCard(Path("synthetic.yaml"), "synthetic", MASS_KG, BIKE_KG, CDA_M2, crr=CRR)
+    params = ModelParams(physics="realistic", air_density_kgpm3=RHO, start_speed_mps=_steady_speed_at(420.0))
+    segments = pd.DataFrame({"segment_id": [1], "start_m": [0.0], "end_m": [LENGTH_M]})
+    nominal = RaceModel(flat_course(), segments, RIDER, params, card)
+    even_w, _ = even_pacing(nominal)
+    weak = RaceModel(flat_course(), segments, {**RIDER, "w_prime_j": 0.6 * RIDER["w_prime_j"]}, params, card)
+    plan = np.array([even_w])
+    m = MC.lasting_multiple(weak, plan)
+    as_is = weak.simulate(plan[None, :])
+    lasting = weak.simulate(m * plan[None, :])
+    assert as_is.min_energy[0] == 0.0 and m < 1.0
+    assert lasting.min_energy[0] > 0.0 and lasting.finish_time_s[0] < as_is.finish_time_s[0]
+    assert weak.simulate((m + 1e-3) * plan[None, :]).min_energy[0] == 0.0
+    # The nominal rider on his own even pacing: the multiple is 1 to the search's precision.
+    assert MC.lasting_multiple(nominal, plan) == pytest.approx(1.0, abs=1e-4)

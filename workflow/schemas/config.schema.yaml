@@ -703,6 +703,16 @@ $defs:
         minimum: 0
         title: Reoptimise Check
         type: integer
+      ride:
+        default: highest-lasting
+        description: 'How each draw rides the nominal plan: its targets times the highest multiple with
+          which the draw''s rider lasts to the line, or times its CP over the nominal CP (a draw with
+          another mix of CP and W'' then empties early or finishes with energy to spare).'
+        enum:
+        - highest-lasting
+        - cp-scaled
+        title: Ride
+        type: string
       paper_model:
         additionalProperties:
           anyOf:

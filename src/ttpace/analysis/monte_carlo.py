@@ -1,15 +1,23 @@
 """The validation's Monte Carlo: each uncertain input of a race, its draws, the races they run, the tornado.
 
-What each sample races: the plan optimised for the nominal conditions, with every
-power scaled by the sample rider's CP over the nominal CP. The question a
-prediction answers is "how fast will this rider be, riding the plan we give him",
-and a rider paces by effort: one whose CP is 2 % higher than we think rides 2 %
-harder, and a plan in absolute watts would exhaust a rider weaker than we think
-(or waste one who is stronger), which measures our plan's mismatch, not the race.
-Re-optimising every sample would answer "how fast could the sample rider be at
-best"; near the optimum the finishing time is flat in the plan (first-order
-optimality), so the scaled plan differs from it by second-order amounts, which
-is measured on a few samples (``reoptimise_check``) and reported.
+What each sample races (``ride``, validation.ride): the plan optimised for the nominal
+conditions, every target times one multiple. The question a prediction answers is "how
+fast will this rider be, riding the plan we give him", and a rider paces by effort: a plan
+in absolute watts would exhaust a rider weaker than we think (or waste one who is
+stronger), which measures our plan's mismatch, not the race.
+
+- ``highest-lasting`` (the default): the highest multiple with which the sample rider
+  lasts to the line, never empty before it (:func:`lasting_multiple`, the search even
+  pacing does): the plan's shape ridden to the sample's own tank, as a rider paces by feel.
+- ``cp-scaled``: the sample rider's CP over the nominal CP. A draw that changes the mix of
+  CP and W' then rides at the wrong effort: with a low 4-min point the tank runs dry early
+  (Ganna, Tokyo: 3,388.1 s where the lasting multiple gives 3,374.0 s), with a low A it
+  finishes with a sixth of it unspent.
+
+Re-optimising every sample would answer "how fast could the sample rider be at best"; near
+the optimum the finishing time is flat in the plan (first-order optimality), so the plan
+ridden to the sample's tank differs from it by second-order amounts, which is measured on a
+few samples (``reoptimise_check``) and reported.
 
 Sampling: one uniform number per input and sample from a seeded
 ``numpy.random.Generator``, mapped through the input's inverse distribution
@@ -33,6 +41,7 @@ from ttpace.model.rider_fit import fit_omni_pd
 from ttpace.params.config import OptimizerConfig
 from ttpace.params.model_params import PARAM_RANGES, ModelParams
 from ttpace.planning.optimize import optimise, power_levels
+from ttpace.planning.pacing_rules import highest_lasting_w
 
 #: Quantiles of the tornado and of the interval.
 LOW_Q, HIGH_Q = 0.05, 0.95
@@ -219,32 +228,58 @@ def draw(inputs: list[Uncertain], n: int, rng: np.random.Generator) -> pd.DataFr
     return pd.DataFrame({x.name: np.asarray(x.at(u[:, j]), float) for j, x in enumerate(inputs)})
 
 
-def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w):
-    """Finishing time of each draw racing the nominal plan scaled to its rider's CP [s]."""
-    times = np.full(len(draws), np.nan)
-    cps = np.full(len(draws), np.nan)
+#: How a draw rides the nominal plan (module docstring; validation.ride).
+RIDES = ("highest-lasting", "cp-scaled")
+#: The lasting multiple's search: 2^-15 of its bracket (about 5e-5 of the power, 2e-5 of the
+#: time, 0.06 s of an hour) in three rounds of 31 races, one simulator call each.
+_LASTING_HALVINGS, _LASTING_PER_ROUND = 15, 31
+
+
+def lasting_multiple(model: RaceModel, plan_w) -> float:
+    """The highest multiple [-] of the plan's targets with which the model's rider lasts to the
+    line (never empty before it, and finishing), between 0.5 (taken to last) and Pmax over the
+    highest target: the search of even pacing
+    (:func:`ttpace.planning.pacing_rules.highest_lasting_w`) on the plan's shape."""
+    plan = np.asarray(plan_w, float)
+
+    def lasts(m):
+        res = model.simulate(np.asarray(m, float)[:, None] * plan[None, :])
+        return (res.min_energy > 0.0) & np.isfinite(res.finish_time_s)
+
+    high = max(float(model.rider["pmax_w"]) / float(plan.max()), 0.5)
+    return highest_lasting_w(lasts, 0.5, high, halvings=_LASTING_HALVINGS, per_round=_LASTING_PER_ROUND)
+
+
+def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride="highest-lasting"):
+    """(finishing time [s], CP [W], multiple of the plan ridden [-]) of each draw racing the
+    nominal plan as ``ride`` says (:data:`RIDES`); NaN for a draw whose curve cannot be fitted."""
+    if ride not in RIDES:
+        raise ValueError(f"ride must be one of {', '.join(RIDES)}, got {ride!r}")
+    times, cps, multiples = (np.full(len(draws), np.nan) for _ in range(3))
     for i, row in enumerate(draws.to_dict("records")):
         try:
             model, rider = sample_model(setup, row)
         except InputError:  # a draw whose curve cannot be fitted (Pmax <= CP): counted, not raced
             continue
         cps[i] = rider["cp_w"]
-        times[i] = model.simulate((np.asarray(plan_w) * rider["cp_w"] / cp_nominal_w)[None, :]).finish_time_s[0]
-    return times, cps
+        multiples[i] = rider["cp_w"] / cp_nominal_w if ride == "cp-scaled" else lasting_multiple(model, plan_w)
+        times[i] = model.simulate((np.asarray(plan_w) * multiples[i])[None, :]).finish_time_s[0]
+    return times, cps, multiples
 
 
 def nominal_values(inputs) -> dict:
     return {x.name: float(x.nominal) for x in inputs}
 
 
-def tornado(setup: RaceSetup, inputs, plan_w, cp_nominal_w, nominal_s):
-    """Each input alone at its 5 % and 95 % points, the others nominal: time minus nominal [s]."""
+def tornado(setup: RaceSetup, inputs, plan_w, cp_nominal_w, nominal_s, ride="highest-lasting"):
+    """Each input alone at its 5 % and 95 % points, the others nominal, each ridden as the draws
+    are (``ride``): time minus nominal [s]."""
     base = nominal_values(inputs)
     rows = []
     for x in inputs:
         lo_v, hi_v = float(x.at(LOW_Q)), float(x.at(HIGH_Q))
         pair = pd.DataFrame([{**base, x.name: lo_v}, {**base, x.name: hi_v}])
-        t, _ = race_draws(setup, pair, plan_w, cp_nominal_w)
+        t, _, _ = race_draws(setup, pair, plan_w, cp_nominal_w, ride)
         rows.append({"input": x.name, "label": x.label, "low_value": lo_v, "high_value": hi_v,
                      "nominal_value": float(x.nominal), "at_low_s": t[0] - nominal_s,
                      "at_high_s": t[1] - nominal_s, "why": x.why})
@@ -309,7 +344,7 @@ def day_params(base: ModelParams, day: RaceDay) -> ModelParams:
 
 
 def predict(setup: RaceSetup, priors: dict, opt: OptimizerConfig, samples: int, rng: np.random.Generator,
-            reoptimise_check: int = 0) -> dict:
+            reoptimise_check: int = 0, ride: str = "highest-lasting") -> dict:
     """The Monte Carlo of one race under one model: summary, draws with their times, tornado."""
     setup.inputs = inputs = build_inputs(setup, priors)
     # The nominal conditions go through the same path as every draw (the day's air, the refit), so
@@ -318,8 +353,8 @@ def predict(setup: RaceSetup, priors: dict, opt: OptimizerConfig, samples: int, 
     plan = _nominal_plan(model0, opt)
     cp0 = float(rider0["cp_w"])
     draws = draw(inputs, samples, rng)
-    times, cps = race_draws(setup, draws, plan.power_w, cp0)
-    draws["cp_w"], draws["finish_time_s"] = cps, times
+    times, cps, multiples = race_draws(setup, draws, plan.power_w, cp0, ride)
+    draws["cp_w"], draws["plan_multiple"], draws["finish_time_s"] = cps, multiples, times
     ok = np.isfinite(times)
     check = []
     for i in np.flatnonzero(ok)[:reoptimise_check]:
@@ -332,5 +367,6 @@ def predict(setup: RaceSetup, priors: dict, opt: OptimizerConfig, samples: int, 
         "nominal_cp_w": cp0, "nominal_w_prime_j": float(rider0["w_prime_j"]),
         "plan_power_w": plan.power_w.tolist(), "plan_method": plan.method,
         "reoptimise_gain_s": [float(x) for x in check],
-        "draws": draws, "tornado": tornado(setup, inputs, plan.power_w, cp0, float(plan.finish_time_s)),
+        "ride": ride,
+        "draws": draws, "tornado": tornado(setup, inputs, plan.power_w, cp0, float(plan.finish_time_s), ride),
     }

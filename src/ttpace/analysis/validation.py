@@ -134,7 +134,7 @@ def _entries_named(path, days: dict, races) -> list[str]:
 
 
 def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_dir, races, models: list[ModelSpec],
-        opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0) -> ValidationResult:
+        opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0, ride="highest-lasting") -> ValidationResult:
     """Validate the race-day entries named (all of the file's when None).
 
     ``results_csv`` None or absent: the reference data is not there; the result says so (an
@@ -171,7 +171,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
             # One generator per entry and model, from the seed and their names: an entry's draws do
             # not depend on which other entries are in the run.
             rng = np.random.default_rng([seed, zlib.crc32(entry.encode()), zlib.crc32(spec.name.encode())])
-            res = predict(setup, priors, opt, samples, rng, reoptimise_check)
+            res = predict(setup, priors, opt, samples, rng, reoptimise_check, ride)
             inside = bool(res["low_s"] <= t_real <= res["high_s"])
             rows.append({
                 "entry": entry, "race": race, "rider": day.rider_name, "card": day.rider, "course": day.course,
@@ -202,7 +202,7 @@ def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_
                                                "tornado": tor.drop(columns="why").to_dict("records")}
         tornados[entry] = pd.concat(tornados[entry], ignore_index=True)
     draws = pd.concat(all_draws, ignore_index=True) if all_draws else pd.DataFrame()
-    summary["settings"] = {"samples": samples, "seed": seed, "reoptimise_check": reoptimise_check,
+    summary["settings"] = {"samples": samples, "seed": seed, "reoptimise_check": reoptimise_check, "ride": ride,
                            "optimiser": opt.model_dump(), "models": [m.name for m in models],
                            "race_days": str(race_days_path), "priors": str(priors_path),
                            "results": str(results_csv)}
@@ -231,7 +231,7 @@ def run_configured(cfg, params: ModelParams, race_days_path, priors_path, result
               ModelSpec("paper", parse_params(dict(cfg.validation.paper_model), where="validation.paper_model"))]
     v = cfg.validation
     return run(race_days_path, priors_path, results_csv or None, courses_dir, fits_dir, riders_dir, races, models,
-               cfg.optimizer, v.samples, v.seed, v.reoptimise_check)
+               cfg.optimizer, v.samples, v.seed, v.reoptimise_check, v.ride)
 
 
 @dataclass
