@@ -27,6 +27,8 @@ groups:
   paper_plan: plans
   race_plan: pages
   robust_race_plan: pages
+  plan_page: pages
+  team_page: pages
   export_workout: pages
   export_course: pages
   wind_grid: studies

@@ -175,6 +175,13 @@ class RunPlan:
         return [f"results/report/race-plans/race-plan-{r}-{c}.png" for r in self.riders
                 for c in self.race_plan_courses()]
 
+    def plan_pages(self) -> list[str]:
+        """The HTML page of every race plan and of every team plan (workflow/rules/report.smk)."""
+        return ([f"results/report/race-plans/race-plan-{r}-{c}.html" for r in self.riders
+                 for c in self.race_plan_courses()]
+                + [f"results/report/race-plans/team-plan-{t}-{c}.html" for t in self.team_files
+                   for c in self.race_plan_courses()])
+
     def head_unit_files(self, rider: str, course: str) -> list[str]:
         """The FIT files of workflow/rules/export.smk: a profile course has no map, so no FIT course."""
         kinds = ["workout"] if self.is_profile_course(course) else ["workout", "course"]
@@ -247,6 +254,7 @@ class RunPlan:
                 + self.table_targets()
                 + self.export_files()
                 + self.team_plan_files()
+                + self.plan_pages()
                 + self.robust_files()
                 + ["results/report/index.html"])
 

@@ -36,6 +36,66 @@ rule race_plan:
         " -o results/report/race-plans/race-plan-{wildcards.rider}-{wildcards.course} > {log} 2>&1"
 
 
+# The plan's page for a browser beside its PNG and PDF: one self-contained HTML file
+# (plotly.js inlined: it opens offline and sends no request).
+rule plan_page:
+    input:
+        course="results/courses/{course}.parquet",
+        plan=multiext(
+            f"results/plans/{{rider}}/{{course}}/{RUN.race_plan_weather}",
+            ".csv",
+            ".json",
+            ".trace.parquet",
+        ),
+        card=rider_card,
+    output:
+        report(
+            "results/report/race-plans/race-plan-{rider}-{course}.html",
+            caption="../report/plan_page.rst",
+            category="Race plans",
+            subcategory="{rider}",
+        ),
+    log:
+        "results/logs/plan_page/{rider}-{course}.log",
+    benchmark:
+        "results/benchmarks/plan_page/{rider}-{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    shell:
+        "ttpace step plan-page --course {input.course} --plan {input.plan[0]} --rider-card {input.card}"
+        " --course-name {wildcards.course} --weather {RUN.race_plan_weather} -o {output} > {log} 2>&1"
+
+
+rule team_page:
+    input:
+        course="results/courses/{course}.parquet",
+        plan="results/teams/{team}/{course}",
+    output:
+        report(
+            "results/report/race-plans/team-plan-{team}-{course}.html",
+            caption="../report/plan_page.rst",
+            category="Race plans",
+            subcategory="{team}",
+        ),
+    log:
+        "results/logs/team_page/{team}-{course}.log",
+    benchmark:
+        "results/benchmarks/team_page/{team}-{course}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    shell:
+        "ttpace step team-page --course {input.course} --plan {input.plan}"
+        " --course-name {wildcards.course} -o {output} > {log} 2>&1"
+
+
 # Lap by lap (Tokyo's two laps when the reference data is there): time, work and
 # mean power of each lap, the laps found where the track passes the start again.
 rule laps_table:

@@ -324,6 +324,31 @@ STEPS = [
                "with, none if it had none; a plan of an earlier version: the plan file's name)"),
     ]),
 
+    Command("plan-page", steps.plan_page, "one self-contained HTML page of a plan (opens offline): map, profile, "
+            "targets, expected speed and time", files=[
+                COURSE,
+                input_file("--plan", required=True, help="plan CSV written by `ttpace optimize` (its JSON and trace "
+                           "beside it)"),
+                RIDER_CARD.but("rider card YAML: the rider's name on the page"),
+                output_file("-o", "--output", required=True, help="the page, NAME.html"),
+            ], extra=[
+                option("--rider-name", help="rider's name on the page when no --rider-card is given (default: the "
+                       "name on the card the plan was made with, else the plan's folder)"),
+                option("--course-name", help="course name on the page (default: the name `ttpace course` gave it)"),
+                option("--weather", help="weather scenario's name on the page (default: the plan's)"),
+                option("--tiles", action="store_true", help="add a map on OpenStreetMap tiles, which the browser "
+                       "then fetches (online only; the plain map stays)"),
+            ]),
+
+    Command("team-page", steps.team_page, "one self-contained HTML page of a team's plan (opens offline)", files=[
+        COURSE,
+        input_file("--plan", required=True, help="the team's plan folder (`ttpace team`: plan.csv, plan.json)"),
+        output_file("-o", "--output", required=True, help="the page, NAME.html"),
+    ], extra=[
+        option("--course-name", help="course name on the page (default: the name `ttpace course` gave it)"),
+        option("--tiles", action="store_true", help="add a map on OpenStreetMap tiles (online only)"),
+    ]),
+
     Command("rider-assumptions", steps.rider_assumptions, "every assumption of every rider card: its value, "
             "spread and source", files=[
                 RIDERS_DIR.but("folder of rider cards (NAME.yaml beside NAME.mmp.csv)"), PRIORS,

@@ -146,6 +146,28 @@ def race_plan(args):
     plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan}, tight=False)
 
 
+def plan_page(args):
+    from ttpace.cli.handlers import require_suffix
+    from ttpace.outputs.plan_pages import race_plan_page_file
+    from ttpace.planning.plans import plan_inputs
+
+    require_suffix("-o", args.output, ".html", "the page is HTML: give NAME.html")
+    check_paths({"--course": args.course, **plan_inputs("--plan", args.plan), "--rider-card": args.rider_card},
+                {"-o": Path(args.output)})
+    write_text(args.output, race_plan_page_file(args.course, args.plan, args.rider_card, args.rider_name,
+                                                args.course_name, args.weather, args.tiles))
+
+
+def team_page(args):
+    from ttpace.cli.handlers import require_suffix
+    from ttpace.outputs.plan_pages import team_plan_page_file
+
+    require_suffix("-o", args.output, ".html", "the page is HTML: give NAME.html")
+    check_paths({"--course": args.course, "--plan (plan.csv)": Path(args.plan) / "plan.csv",
+                 "--plan (plan.json)": Path(args.plan) / "plan.json"}, {"-o": Path(args.output)})
+    write_text(args.output, team_plan_page_file(args.course, args.plan, args.course_name, args.tiles))
+
+
 def rider_assumptions(args):
     from ttpace.analysis.race_inputs import read_priors
     from ttpace.analysis.validation import assumptions_table
