@@ -231,6 +231,10 @@ def test_optimize_warns_when_the_plan_is_above_the_riders_record(tmp_path, capsy
     assert f"plan.csv: the plan asks {rec['plan_w']:.0f} W for 4:00, {rec['ratio'] * 100:.1f} % of the rider's " \
            "best on record for that long (450 W, " in err and "ganna.mmp.csv" in err
     assert "the curve it keeps within is above the rider's own best there" in err
+    # The same warning in the plan's JSON, which the report's front page and the pipeline's end gather.
+    (warning,) = json.loads(plan.with_suffix(".json").read_text())["warnings"]
+    assert warning["kind"] == "plan_above_record" and warning["message"].removesuffix(".") in err
+    assert "fitted curve" in warning["check"]
 
 
 def test_optimize_says_a_plan_of_the_papers_model_is_beyond_the_curve_too(tmp_path, capsys):
@@ -254,3 +258,5 @@ def test_optimize_says_a_plan_of_the_papers_model_is_beyond_the_curve_too(tmp_pa
     assert f"it is beyond the rider's fitted curve too, {hard['ratio'] * 100:.1f} % of it for " \
            f"{hard['duration_s'] // 60:.0f}:{hard['duration_s'] % 60:02.0f} (fatigue model paper)" in err
     assert "the curve it keeps within" not in err
+    assert [w["kind"] for w in summary["warnings"]] == ["plan_above_record"]
+    assert "fatigue model" in summary["warnings"][0]["check"]

@@ -477,6 +477,9 @@ def test_a_curve_without_maximal_short_efforts_is_warned_of(tmp_path, capsys):
     captured = capsys.readouterr()
     assert json.loads(captured.out)["w_prime_j"] == pytest.approx(3000.0, rel=1e-3)
     assert "W' of 3.0 kJ is under 5 kJ" in captured.err and "no rider card" in captured.err
+    # Kept in the fit too (gathered by the report's front page); Ganna's has none.
+    assert [w["kind"] for w in json.loads((tmp_path / "s.json").read_text())["warnings"]] == ["small_w_prime"]
+    assert json.loads((tmp_path / "g.json").read_text())["warnings"] == []
 
 
 def test_a_curve_above_the_riders_long_bests_is_warned_of(tmp_path, capsys):
@@ -500,6 +503,9 @@ def test_a_curve_above_the_riders_long_bests_is_warned_of(tmp_path, capsys):
     minutes = t[worst] // 60
     assert (f"b.mmp.csv: the fitted curve is {(curve[worst] / low[worst] - 1) * 100:.1f} % above the best "
             f"{minutes}:00 on record ({curve[worst]:.0f} W against {low[worst]:.0f} W)") in captured.err
+    kept = json.loads((tmp_path / "b.json").read_text())["warnings"]
+    assert [w["kind"] for w in kept] == ["curve_above_record"] and f"best {minutes}:00" in kept[0]["message"]
+    assert json.loads((tmp_path / "a.json").read_text())["warnings"] == []
     late = np.where(t == 5400, exact * 0.88, exact)
     assert cli(["fit", str(curve_csv(tmp_path / "c.mmp.csv", t, late)), "-o", str(tmp_path / "c.json")]) == 0
     assert "curve is" not in capsys.readouterr().err

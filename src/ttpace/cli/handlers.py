@@ -258,20 +258,13 @@ def optimize(args):
         from ttpace.planning.bound_gap import gap_record
 
         summary.update(gap_record(summary["finish_time_s"], bound, args.bound))
-    write_plan(args.output, table, trace, summary)
-    rec = summary.get("against_record")
-    if rec and not rec["within"]:  # a coach takes the plan to the road: the terminal says it
-        from ttpace.outputs.race_plan_sheet import minutes_seconds
+    from ttpace.planning.plan_warnings import above_record_warning
 
-        # A plan of the paper's model is beyond the curve as well: the curve is not to blame there.
-        hard = summary.get("hardest_effort")
-        why = "the curve it keeps within is above the rider's own best there" if summary.get("within_curve", True) \
-            else "it is beyond the rider's fitted curve too" + (
-                f", {hard['ratio'] * 100:.1f} % of it for {minutes_seconds(hard['duration_s'])}" if hard else "") + \
-            f" (fatigue model {model.params.fatigue})"
-        log.warning("%s: the plan asks %.0f W for %s, %.1f %% of the rider's best on record for that long "
-                    "(%.0f W, %s): %s", args.output, rec["plan_w"], minutes_seconds(rec["duration_s"]),
-                    rec["ratio"] * 100, rec["recorded_w"], model.rider.get("input_file", args.rider), why)
+    warning = above_record_warning(summary, model.params.fatigue, model.rider.get("input_file", args.rider))
+    summary["warnings"] = [warning] if warning else []  # gathered by the report and the pipeline's end
+    write_plan(args.output, table, trace, summary)
+    if warning:  # a coach takes the plan to the road: the terminal says it
+        log.warning("%s: %s", args.output, warning["message"].removesuffix("."))
     t = summary["finish_time_s"]
     print(f"{summary['optimizer']}: " + (f"{t:.1f} s" if t is not None else "does not finish") +
           f" in {summary['wall_time_s']:.1f} s of optimisation")

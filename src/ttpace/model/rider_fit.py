@@ -165,11 +165,17 @@ def fit_rider(mmp_path, card_path=None) -> dict:
         log.warning("%s: no rider card (no --card, no %s beside it): all four parameters fitted, none "
                     "fixed, and no card recorded to race with", mmp_path,
                     mmp_path.name.removesuffix(".mmp.csv") + ".yaml")
+    # What a coach must check, kept in the fit (the report's front page and the end of a pipeline
+    # run gather them: ttpace.outputs.run_warnings), not only in the job's log.
+    result["warnings"] = []
     if result["w_prime_j"] < SMALL_W_PRIME_J and "w_prime_j" not in fixed:  # a fixed W' is the card's word
-        log.warning("%s: W' of %.1f kJ is under %.0f kJ: a curve whose short durations (1 s to a few minutes) "
-                    "are not all-out efforts gives this, and plans will then allow almost nothing above CP; add "
-                    "rides with sprints and hard minutes, or fix w_prime_j in %s (fit.fixed)", mmp_path,
-                    result["w_prime_j"] / 1000, SMALL_W_PRIME_J / 1000, card.path if card else "a rider card")
+        check = (f"add rides with sprints and hard minutes, or fix w_prime_j in {card.path if card else 'a rider card'}"
+                 " (fit.fixed)")
+        message = (f"W' of {result['w_prime_j'] / 1000:.1f} kJ is under {SMALL_W_PRIME_J / 1000:.0f} kJ: a curve "
+                   "whose short durations (1 s to a few minutes) are not all-out efforts gives this, and plans will "
+                   "then allow almost nothing above CP")
+        log.warning("%s: %s; %s", mmp_path, message, check)
+        result["warnings"].append({"kind": "small_w_prime", "message": message + ".", "check": check})
     _warn_curve_above_points(result, mmp_path, card)
     return result
 
@@ -184,7 +190,10 @@ def _warn_curve_above_points(fit: dict, mmp_path, card):
     i = int(np.argmax(above))
     if above[i] > CURVE_ABOVE_POINT_FRACTION:
         minutes, seconds = divmod(round(t[i]), 60)
-        log.warning("%s: the fitted curve is %.1f %% above the best %d:%02d on record (%.0f W against %.0f W): the "
-                    "fit follows the shorter efforts, so plans that long ask more than these rides show (each plan "
-                    "says so, against_record); add a long all-out effort, or fix cp_w in %s (fit.fixed)", mmp_path,
-                    above[i] * 100, minutes, seconds, curve[i], p[i], card.path if card else "a rider card")
+        message = (f"the fitted curve is {above[i] * 100:.1f} % above the best {minutes}:{seconds:02d} on record "
+                   f"({curve[i]:.0f} W against {p[i]:.0f} W): the fit follows the shorter efforts, so plans that long "
+                   "ask more than these rides show (each plan says so, against_record)")
+        check = f"add a long all-out effort, or fix cp_w in {card.path if card else 'a rider card'} (fit.fixed)"
+        log.warning("%s: %s; %s", mmp_path, message, check)
+        fit.setdefault("warnings", []).append({"kind": "curve_above_record", "message": message + ".",
+                                               "check": check})

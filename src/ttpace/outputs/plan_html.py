@@ -35,7 +35,7 @@ PLOT_CONFIG = {"responsive": True, "displaylogo": False, "scrollZoom": False}
 
 STYLE = """
 body{font-family:system-ui,sans-serif;margin:0 auto;max-width:1100px;padding:0 .6em;color:#222}
-h1{font-size:1.4em;margin:.5em 0 .2em}p{margin:.3em 0}
+h1{font-size:1.4em;margin:.5em 0 .2em}h2{font-size:1.05em;margin:.8em 0 0}p{margin:.3em 0}
 .plot{width:100%}.map{height:min(80vw,560px)}.profile{height:1300px}
 table{border-collapse:collapse;font-size:.9em;margin:.6em 0}td,th{padding:.15em .5em;text-align:right;
 border-bottom:1px solid #ddd}th{background:#f4f4f4}.warn{background:#fff3cd;padding:.4em;border-radius:4px}
@@ -86,7 +86,7 @@ def hover_data(km, grade_pct, target_w, speed_kmh, time_s) -> np.ndarray:
                             np.round(speed_kmh, 2), [clock(t) for t in time_s]]).astype(object)
 
 
-def map_figure(east_m, north_m, colour_w, custom, title: str, hover=HOVER, colour_label="target (W)"):
+def map_figure(east_m, north_m, colour_w, custom, hover=HOVER, colour_label="target (W)"):
     """The course from above in metres east and north of the start, coloured by ``colour_w``,
     with start and finish named in the legend."""
     import plotly.graph_objects as go
@@ -103,7 +103,7 @@ def map_figure(east_m, north_m, colour_w, custom, title: str, hover=HOVER, colou
         fig.add_trace(go.Scatter(x=[east_m[i]], y=[north_m[i]], mode="markers", name=name, hoverinfo="name",
                                  marker={"symbol": symbol, "size": 14, "color": "white",
                                          "line": {"color": "black", "width": 2}}))
-    fig.update_layout(title={"text": title}, margin={"l": 50, "r": 10, "t": 40, "b": 40}, template="plotly_white",
+    fig.update_layout(margin={"l": 50, "r": 10, "t": 30, "b": 40}, template="plotly_white",
                       legend={"orientation": "h", "y": -0.12}, autosize=True)
     fig.update_xaxes(title_text="east (m)")
     fig.update_yaxes(title_text="north (m)", scaleanchor="x", scaleratio=1)
@@ -165,8 +165,7 @@ def race_plan_figures(course: pd.DataFrame, plan: pd.DataFrame, trace: pd.DataFr
             ("energy left (%)", [("energy", 100.0 * trace["energy"].to_numpy(float)[idx], {})], False),
             ("corner radius (m)", [("radius", radius, {})], True)]
     edges = [float(plan["start_m"].iloc[0]) / 1000.0] + list(plan["end_m"].astype(float) / 1000.0)
-    figures = [("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), target_w, custom,
-                                  "the course, coloured by target power")),
+    figures = [("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), target_w, custom)),
                ("profile", profile_figure(km, rows, custom, edges))]
     if tiles and _has_coordinates(course):
         figures.insert(1, ("map", tile_map_figure(course_at(course, "lat_deg", d), course_at(course, "lon_deg", d),
@@ -227,7 +226,7 @@ def team_plan_figures(course: pd.DataFrame, table: pd.DataFrame, tiles: bool = F
             ("elapsed (min)", [("elapsed", time_s / 60.0, {})], False),
             ("energy left (%)", energy, False)]
     figures = [("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), lead_w, custom,
-                                  "the course, coloured by the leader's power", TEAM_HOVER, "lead (W)")),
+                                  TEAM_HOVER, "lead (W)")),
                ("profile", profile_figure(km, rows, custom, list(ends_km), TEAM_HOVER))]
     if tiles and _has_coordinates(course):
         figures.insert(1, ("map", tile_map_figure(course_at(course, "lat_deg", d), course_at(course, "lon_deg", d),
@@ -261,12 +260,17 @@ def _has_coordinates(course: pd.DataFrame) -> bool:
     return {"lat_deg", "lon_deg"} <= set(course.columns) and bool(np.isfinite(course["lat_deg"]).all())
 
 
+HEADINGS = {"map": "The course from above (metres from the start), coloured by the power to hold",
+            "profile": "Along the course (segments shaded in turn); hover for the km, grade, target, speed "
+                       "and elapsed time"}
+
+
 def page(title: str, header_html: str, figures, table_html: str, tiles: bool = False) -> str:
     """The whole page: plotly.js inlined once (``<script id="plotlyjs">``), one div a figure."""
     import plotly.io as pio
     from plotly.offline import get_plotlyjs
 
-    divs = [f'<div class="plot {kind}">'
+    divs = [f"<h2>{HEADINGS[kind]}</h2>" + f'<div class="plot {kind}">'
             + pio.to_html(fig, include_plotlyjs=False, full_html=False, config=PLOT_CONFIG,
                           div_id=f"plot-{i}", default_height="100%", default_width="100%") + "</div>"
             for i, (kind, fig) in enumerate(figures)]
