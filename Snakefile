@@ -23,3 +23,11 @@ rule all:
     default_target: True
     input:
         all_targets(),
+
+
+# The warnings that matter (a plan above the rider's record, a small W', a fitted curve above
+# the best on record), which the rule logs alone said: printed where the user looks.
+onsuccess:
+    from ttpace.outputs.run_warnings import print_run_warnings
+
+    print_run_warnings(*RUN.warning_sources())

@@ -101,8 +101,11 @@ def test_page_loads_offline_draws_and_is_not_blank(pages, driver, kind, window):
     driver.get(page.as_uri())
     severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     assert not severe, severe
-    # Its own file, and data: or blob: URLs the page makes itself, nothing else: no http(s).
-    left = [u for u in _requests(driver) if u != page.as_uri() and not u.startswith(("data:", "blob:"))]
+    # A plan's page: its own file, and data: or blob: URLs it makes itself, nothing else. The front
+    # page shows the report's pictures beside it (file: URLs in its folder), and nothing from the net.
+    own = page.parent.parent.as_uri() if kind == "front page" else page.as_uri()
+    left = [u for u in _requests(driver) if not u.startswith(("data:", "blob:"))
+            and not (u == own or (kind == "front page" and u.startswith(own + "/")))]
     assert not left, left
     plots = driver.execute_script(
         "return Array.from(document.querySelectorAll('.plotly-graph-div')).map("

@@ -182,6 +182,13 @@ class RunPlan:
                 + [f"results/report/race-plans/team-plan-{t}-{c}.html" for t in self.team_files
                    for c in self.race_plan_courses()])
 
+    def warning_sources(self) -> tuple[list[str], list[str]]:
+        """(plan JSONs, fitted riders) whose warnings the run's end and the report's front page
+        gather: the race plans (the configured model's, every weather), not the paper-model
+        reproductions (whose model lets a plan exceed the curve: the studies are of it)."""
+        return ([f"results/plans/{r}/{c}/{w}.json" for r, c, w in self.plan_combinations()],
+                [f"results/riders/{r}.json" for r in self.riders])
+
     def head_unit_files(self, rider: str, course: str) -> list[str]:
         """The FIT files of workflow/rules/export.smk: a profile course has no map, so no FIT course."""
         kinds = ["workout"] if self.is_profile_course(course) else ["workout", "course"]

@@ -308,6 +308,11 @@ rule report_index:
         figures=RUN.figure_targets(),
         tables=RUN.table_targets(),
         teams=RUN.team_plan_files(),
+        # The page links every plan's HTML page and FIT files, and shows the warnings first.
+        pages=RUN.plan_pages(),
+        fit_files=RUN.export_files(),
+        summaries=RUN.warning_sources()[0],
+        fits=RUN.warning_sources()[1],
     output:
         md="results/report/index.md",
         html=report(
@@ -337,4 +342,5 @@ rule report_index:
         ),
     shell:
         "ttpace step report-index --report-dir results/report --tables {input.tables}"
+        " --plan-summaries {input.summaries} --fits {input.fits}"
         " --settings {params.settings:q} > {log} 2>&1"

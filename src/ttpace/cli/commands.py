@@ -393,8 +393,12 @@ STEPS = [
                 FIGURE, TABLE,
             ], extra=[NAME]),
 
-    Command("report-index", steps.report_index, "index page of the report", files=[
+    Command("report-index", steps.report_index, "the report's front page (index.html, index.md beside it)", files=[
         input_file("--tables", nargs="*", default=[], help="tables (Markdown) to list in the index"),
+        input_file("--plan-summaries", nargs="*", default=[], help="plan JSONs (RIDER/COURSE/WEATHER.json) whose "
+                   "warnings the page shows first"),
+        input_file("--fits", nargs="*", default=[], help="fitted riders (`ttpace fit`) whose warnings the page "
+                   "shows first"),
         SETTINGS.but("the run's config, whose numbers the captions give: " + SETTINGS.help),
         output_file("--report-dir", required=True, help="folder of the report's figures and tables"),
     ]),

@@ -210,9 +210,12 @@ def report_index(args):
     from ttpace.outputs.index_page import index_page
 
     report_dir = Path(args.report_dir)
-    check_paths({"--tables": args.tables}, {"--report-dir (md)": report_dir / "index.md",
-                                            "--report-dir (html)": report_dir / "index.html"})
-    md, page = index_page(report_dir, [Path(t) for t in args.tables], config_of(args))
+    from ttpace.outputs.run_warnings import gather_warnings
+
+    check_paths({"--tables": args.tables, "--plan-summaries": args.plan_summaries, "--fits": args.fits},
+                {"--report-dir (md)": report_dir / "index.md", "--report-dir (html)": report_dir / "index.html"})
+    md, page = index_page(report_dir, [Path(t) for t in args.tables], config_of(args),
+                          gather_warnings(args.plan_summaries, args.fits))
     write_text(report_dir / "index.md", md)
     write_text(report_dir / "index.html", page)
 
