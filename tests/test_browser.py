@@ -56,6 +56,11 @@ def pages(tmp_path_factory):
     report = d / "results" / "report"
     (report / "race-plans").mkdir(parents=True)
     shutil.copy(made["race plan"], report / "race-plans" / "race-plan-ganna-road.html")
+    from PIL import Image, ImageDraw
+
+    picture = Image.new("RGB", (400, 560), "white")  # the race plan's PNG, which the front page shows
+    ImageDraw.Draw(picture).rectangle((40, 40, 360, 300), outline="black", fill="#4a7")
+    picture.save(report / "race-plans" / "race-plan-ganna-road.png")
     assert cli(["step", "report-index", "--report-dir", str(report)]) == 0
     made["front page"] = report / "index.html"
     return made
@@ -110,9 +115,23 @@ def test_page_loads_offline_draws_and_is_not_blank(pages, driver, kind, window):
     plots = driver.execute_script(
         "return Array.from(document.querySelectorAll('.plotly-graph-div')).map("
         "d => d.querySelectorAll('svg.main-svg path').length)")
-    if kind != "front page":
+    if kind == "front page":  # the plan's picture shown (lazily: scrolled to), not a broken image
+        from selenium.webdriver.support.ui import WebDriverWait
+
+        driver.execute_script("document.images[0].scrollIntoView()")
+        WebDriverWait(driver, 30).until(lambda d: d.execute_script("return document.images[0].complete"))
+        assert driver.execute_script("return document.images.length + ' ' + document.images[0].naturalWidth") \
+            == "1 400"
+        driver.execute_script("window.scrollTo(0, 0)")
+    else:
         # A map and a profile, each drawn: plotly draws every trace, axis and band as SVG paths.
         assert len(plots) == 2 and min(plots) > 10, plots
+        # Hovering the profile at a point gives its km, grade, target, speed and elapsed time.
+        label = driver.execute_script(
+            "const d = document.querySelectorAll('.plotly-graph-div')[1];"
+            "Plotly.Fx.hover(d, [{curveNumber: 0, pointNumber: 5}], 'xy');"
+            "return Array.from(d.querySelectorAll('.hoverlayer .hovertext')).map(e => e.textContent).join(' ');")
+        assert all(w in label for w in ("km", "grade", "km/h", "elapsed", " W")), label
         width = driver.execute_script("return document.documentElement.scrollWidth")
         # Reads on a phone: the plots fit the window's width (the segment table scrolls on its own).
         assert width <= WINDOWS[window][0] + 1, width

@@ -138,8 +138,11 @@ def profile_figure(km, rows, custom, boundaries_km=(), hover=HOVER):
                                      showlegend=len(traces) > 1, legendgroup=str(r), **style), row=r, col=1)
         fig.update_yaxes(title_text=title, type="log" if log else "linear", row=r, col=1)
     edges = list(boundaries_km)
-    for i in range(0, len(edges) - 1, 2):  # every other segment shaded, over all panels
-        fig.add_vrect(x0=edges[i], x1=edges[i + 1], fillcolor="#888", opacity=0.08, line_width=0, layer="below")
+    # Every other segment shaded, one band over all panels (the panels' km axes are matched);
+    # set at once: plotly's add_vrect per segment and panel took 14 s on Tokyo's 39 segments.
+    fig.update_layout(shapes=[{"type": "rect", "xref": "x", "yref": "paper", "x0": edges[i], "x1": edges[i + 1],
+                               "y0": 0, "y1": 1, "fillcolor": "#888", "opacity": 0.08, "line": {"width": 0},
+                               "layer": "below"} for i in range(0, len(edges) - 1, 2)])
     fig.update_xaxes(title_text="distance (km)", row=len(rows), col=1)
     fig.update_layout(hovermode="x", margin={"l": 60, "r": 10, "t": 20, "b": 40}, template="plotly_white",
                       legend={"orientation": "h", "y": -0.05}, autosize=True)
