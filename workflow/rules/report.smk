@@ -65,9 +65,11 @@ rule plan_page:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        weather=RUN.race_plan_weather,
     shell:
         "ttpace step plan-page --course {input.course} --plan {input.plan[0]} --rider-card {input.card}"
-        " --course-name {wildcards.course} --weather {RUN.race_plan_weather} -o {output} > {log} 2>&1"
+        " --course-name {wildcards.course} --weather {params.weather} -o {output} > {log} 2>&1"
 
 
 rule team_page:
