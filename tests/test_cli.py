@@ -23,8 +23,8 @@ from ttpace.params import config as C
 USER_COMMANDS = ["course", "fit", "mmp", "aero", "optimize", "team", "bound", "simulate", "forecast", "export",
                  "validate"]
 PIPELINE_STEPS = ["riders-report", "study", "plot-strategies", "plot-plan-vs-curve", "laps", "convergence",
-                  "convergence-gather", "race-plan", "rider-assumptions", "validation-gather", "studies-tables",
-                  "robust-report", "plans-table", "team-study", "report-index"]
+                  "convergence-gather", "race-plan", "plan-page", "team-page", "rider-assumptions", "validation-gather",
+                  "studies-tables", "robust-report", "plans-table", "team-study", "report-index"]
 
 
 def _subcommands(parser):
