@@ -10,6 +10,7 @@ a failed install must not pass as a skip."""
 import io
 import json
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -101,6 +102,11 @@ def test_page_loads_offline_draws_and_is_not_blank(pages, driver, kind, window):
     from PIL import Image
 
     page = pages[kind]
+    text = page.read_text()
+    if kind != "front page":  # plotly.js names URLs in its source that it never fetches here
+        start = text.index('<script id="plotlyjs">')
+        text = text[:start] + text[text.index("</script>", start):]
+    assert not re.search(r"https?://", text), "the page names a URL on the net"
     driver.set_window_size(*WINDOWS[window])
     driver.get_log("browser"), _requests(driver)  # what an earlier page left in the logs
     driver.get(page.as_uri())

@@ -243,3 +243,29 @@ def test_team_page_refuses_in_one_line_naming_the_file(good, tmp_path, capsys, b
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and named in err and str(folder) in err, err
     assert not out.exists()
+
+
+def test_a_real_courses_page_is_under_10_mb_with_every_trace_thinned(shared_data, tmp_path):
+    """Tokyo 2020's men's course (44 km, 4,400 cells of 10 m): the page stays a fraction of the
+    10 MB the issue allows (plotly.js is 4.7 MB of it) because no trace keeps more than
+    MAX_POINTS points, and the thinned map still spans the whole course."""
+    from bad_inputs import GANNA_CARD, GANNA_MMP
+
+    course, rider, plan, out = (tmp_path / n for n in ("tokyo.parquet", "ganna.json", "calm.csv", "tokyo.html"))
+    assert cli(["course", str(shared_data / "courses" / "tokyo2020-men-itt.gpx"), "-o", str(course)]) == 0
+    assert cli(["fit", str(GANNA_MMP), "--card", str(GANNA_CARD), "-o", str(rider)]) == 0
+    assert cli(["optimize", "--course", str(course), "--rider", str(rider), "--rider-card", str(GANNA_CARD),
+                "--level-count", "3", "-o", str(plan)]) == 0
+    assert cli(["step", "plan-page", "--course", str(course), "--plan", str(plan), "-o", str(out)]) == 0
+    assert out.stat().st_size < 10e6
+    grid, _ = read_course(course)
+    table, _, _ = read_plan(plan)
+    figures = race_plan_figures(grid, table, read_plan_trace(plan))
+    assert len(grid) > 4000 and all(len(t.x) <= MAX_POINTS + 1 for _, f in figures for t in f.data)
+    flat_map = figures[0][1]
+    # The thinned points keep one in three of the 10 m cells: the course's extent to 30 m.
+    xs = np.concatenate([np.asarray(t.x, float) for t in flat_map.data])
+    ys = np.concatenate([np.asarray(t.y, float) for t in flat_map.data])
+    for got, want in ((xs, grid["east_m"]), (ys, grid["north_m"])):
+        assert abs(got.min() - want.min()) < 30.0 and abs(got.max() - want.max()) < 30.0
+    assert flat_map.data[1].customdata[-1, 4] == clock(table["split_time_s"].iloc[-1])
