@@ -70,6 +70,9 @@ studies:
 
 report:
   race_plan_weather: calm
+  # A map on OpenStreetMap tiles on each plan's HTML page, fetched by the browser (online
+  # only); false: the page is one file that sends no request.
+  page_tiles: false
 
 # Real courses and race results for validation; $TTPACE_SHARED_DATA overrides.
 shared_data: ../shared/data

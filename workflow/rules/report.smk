@@ -67,9 +67,10 @@ rule plan_page:
         runtime=5,
     params:
         weather=RUN.race_plan_weather,
+        tiles="--tiles" if config["report"]["page_tiles"] else "",
     shell:
         "ttpace step plan-page --course {input.course} --plan {input.plan[0]} --rider-card {input.card}"
-        " --course-name {wildcards.course} --weather {params.weather} -o {output} > {log} 2>&1"
+        " --course-name {wildcards.course} --weather {params.weather} {params.tiles} -o {output} > {log} 2>&1"
 
 
 rule team_page:
@@ -93,9 +94,11 @@ rule team_page:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        tiles="--tiles" if config["report"]["page_tiles"] else "",
     shell:
         "ttpace step team-page --course {input.course} --plan {input.plan}"
-        " --course-name {wildcards.course} -o {output} > {log} 2>&1"
+        " --course-name {wildcards.course} {params.tiles} -o {output} > {log} 2>&1"
 
 
 # Lap by lap (Tokyo's two laps when the reference data is there): time, work and

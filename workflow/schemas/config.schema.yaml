@@ -296,6 +296,12 @@ $defs:
         description: Weather scenario whose plan goes on the one-page race plans.
         title: Race Plan Weather
         type: string
+      page_tiles:
+        default: false
+        description: 'Add a map on OpenStreetMap tiles to each plan''s HTML page (the browser fetches
+          them: online only; the plain map stays, and without this the page sends no request).'
+        title: Page Tiles
+        type: boolean
     title: ReportConfig
     type: object
   RobustConfig:

@@ -270,6 +270,9 @@ class ReportConfig(_Section):
 
     race_plan_weather: str = Field("calm", description="Weather scenario whose plan goes on the one-page race "
                                    "plans.")
+    page_tiles: bool = Field(False, description="Add a map on OpenStreetMap tiles to each plan's HTML page (the "
+                             "browser fetches them: online only; the plain map stays, and without this the page "
+                             "sends no request).")
 
 
 class ValidationConfig(_Section):
