@@ -246,7 +246,7 @@ def team_plan_html(course: pd.DataFrame, table: pd.DataFrame, summary: dict, tit
     if summary.get("finish_time_s"):
         header += (f"<p>The team's time (its rider number {html.escape(str(summary.get('counted', '')))}): "
                    f"<b>{clock(summary['finish_time_s'])}</b>, elapsed from the start.</p>")
-    return page(title, header, figures, pull_table(table, ends_s), tiles)
+    return page(title, header, figures, pull_table(table, ends_s), tiles, TEAM_HEADINGS)
 
 
 def pull_table(table: pd.DataFrame, ends_s) -> str:
@@ -266,14 +266,19 @@ def _has_coordinates(course: pd.DataFrame) -> bool:
 HEADINGS = {"map": "The course from above (metres from the start), coloured by the power to hold",
             "profile": "Along the course (segments shaded in turn); hover for the km, grade, target, speed "
                        "and elapsed time"}
+TEAM_HEADINGS = {"map": "The course from above (metres from the start), coloured by the leader's power",
+                 "profile": "Along the course (pulls shaded in turn); hover for the km, grade, leader and his "
+                            "power, speed and elapsed time"}
 
 
-def page(title: str, header_html: str, figures, table_html: str, tiles: bool = False) -> str:
-    """The whole page: plotly.js inlined once (``<script id="plotlyjs">``), one div a figure."""
+def page(title: str, header_html: str, figures, table_html: str, tiles: bool = False, headings=None) -> str:
+    """The whole page: plotly.js inlined once (``<script id="plotlyjs">``), one div a figure, each
+    under its heading (``headings`` by the figure's kind, :data:`HEADINGS` by default)."""
+    headings = headings or HEADINGS
     import plotly.io as pio
     from plotly.offline import get_plotlyjs
 
-    divs = [f"<h2>{HEADINGS[kind]}</h2>" + f'<div class="plot {kind}">'
+    divs = [f"<h2>{headings[kind]}</h2>" + f'<div class="plot {kind}">'
             + pio.to_html(fig, include_plotlyjs=False, full_html=False, config=PLOT_CONFIG,
                           div_id=f"plot-{i}", default_height="100%", default_width="100%") + "</div>"
             for i, (kind, fig) in enumerate(figures)]
