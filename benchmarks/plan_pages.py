@@ -9,7 +9,8 @@ Builds the course, fits the rider and plans him in calm air (the CLI, as the pip
 times ``ttpace step plan-page`` (a fresh process, so Python's start is in it) and loads the page
 in Debian's headless chromium (selenium, /usr/bin/chromedriver) on a desktop window and a phone's:
 "drawn" is the page's clock (performance.now(), from the navigation's start) when every plotly
-div holds its SVG. Best of ``--repeats``. Prints a Markdown table.
+div holds its SVG, best of ``--repeats``, and the renderer's main-thread CPU time, which a
+machine shared with other jobs does not inflate as it does the wall time. Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -42,7 +43,11 @@ def ttpace(*args) -> float:
     return time.perf_counter() - t0
 
 
-def drawn_ms(page: Path, size, repeats: int) -> float:
+def drawn(page: Path, size, repeats: int) -> dict:
+    """The page's draw in a fresh chromium: wall time to every plot's SVG [ms] (best of
+    ``repeats``), and the renderer's main-thread CPU time of the first load (plotly.js compiled
+    cold) and of the best later one [s] (Chrome's Performance metrics in thread ticks, which a
+    loaded machine's waiting leaves out)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -50,15 +55,23 @@ def drawn_ms(page: Path, size, repeats: int) -> float:
     for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
         options.add_argument(arg)
     drv = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    drv.execute_cdp_cmd("Performance.enable", {"timeDomain": "threadTicks"})
+
+    def cpu_s():
+        metrics = drv.execute_cdp_cmd("Performance.getMetrics", {})["metrics"]
+        return next(m["value"] for m in metrics if m["name"] == "TaskDuration")
+
     try:
         drv.set_window_size(*size)
         drv.set_script_timeout(120)
-        times = []
+        walls, cpus = [], []
         for _ in range(repeats):
             drv.get("about:blank")
+            before = cpu_s()
             drv.get(page.as_uri())
-            times.append(drv.execute_async_script(DRAWN_JS))
-        return min(times)
+            walls.append(drv.execute_async_script(DRAWN_JS))
+            cpus.append(cpu_s() - before)
+        return {"wall_ms": min(walls), "cold_cpu_s": cpus[0], "warm_cpu_s": min(cpus[1:] or cpus)}
     finally:
         drv.quit()
 
@@ -84,9 +97,10 @@ def main(argv=None):
         print(f"| plan page, size | {a.course}, {a.rider}, calm | {size_mb:.2f} MB | target < 10 MB |")
         print(f"| plan page, written | same, `ttpace step plan-page` (a fresh process) | {write_s:.2f} s | |")
         for name, size in WINDOWS.items():
-            print(f"| plan page, drawn in chromium | same, {name} | {drawn_ms(page, size, a.repeats):.0f} ms | "
-                  "target < 2 s; from the navigation's start to every plot's SVG |")
-
+            d = drawn(page, size, a.repeats)
+            print(f"| plan page, drawn in chromium | same, {name} | {d['wall_ms']:.0f} ms wall; main-thread CPU "
+                  f"{d['cold_cpu_s']:.2f} s first load, {d['warm_cpu_s']:.2f} s later | target < 2 s; wall from the "
+                  "navigation's start to every plot's SVG |")
 
 if __name__ == "__main__":
     main()

@@ -33,7 +33,7 @@ def test_clock_is_h_mm_ss_rounded_before_it_splits():
                                                                     "2:02:02"]
 
 
-@pytest.mark.parametrize("n", [1, 2, 1499, 1500, 1501, 4401, 10_000])
+@pytest.mark.parametrize("n", [1, 2, MAX_POINTS - 1, MAX_POINTS, MAX_POINTS + 1, 4401, 10_000])
 def test_thinning_keeps_the_ends_and_at_most_the_limit(n):
     idx = thinned(n)
     assert idx[0] == 0 and idx[-1] == n - 1 and (np.diff(idx) > 0).all()
@@ -56,15 +56,24 @@ def test_race_plan_page_draws_the_plans_numbers(good):
     figures = race_plan_figures(course, plan, trace)
     assert [k for k, _ in figures] == ["map", "profile"]
     flat_map, profile = figures[0][1], figures[1][1]
-    coloured = [t for t in flat_map.data if t.marker.color is not None and np.ndim(t.marker.color) == 1][0]
+    coloured = flat_map.data[0]  # the line that hovers; the coloured runs lie over it
     # The test road runs due north: the map is x = 0, y = distance (the local tangent plane's
     # error over 3 km is under a metre; 2 m also covers the grid's interpolation).
     km = np.asarray(coloured.customdata[:, 0], float)
     assert np.allclose(coloured.x, 0.0, atol=2.0) and np.allclose(coloured.y, 1000.0 * km, atol=2.0)
-    # Each point's colour is the target of the plan segment it lies in (read off the CSV).
+    # Each coloured run is the target of the plan segments its points lie in (read off the CSV),
+    # and its colour that target's place on the scale.
+    from plotly.colors import sample_colorscale
+
+    runs = [t for t in flat_map.data if t.meta is not None]
+    assert [r.meta for r in runs] == pytest.approx(list(plan["power_w"]))
+    lo, hi = power_range_w(plan["power_w"])
+    for r in runs:
+        d_m = np.asarray(r.y, float)[:-1]  # the last point is the next run's first
+        seg = np.clip(np.searchsorted(plan["end_m"].to_numpy(float), d_m - 2.0, side="left"), 0, len(plan) - 1)
+        assert np.allclose(plan["power_w"].to_numpy(float)[seg], r.meta)
+        assert r.line.color == sample_colorscale("Viridis", [(r.meta - lo) / (hi - lo)])[0]
     d_m = 1000.0 * km
-    seg = np.clip(np.searchsorted(plan["end_m"].to_numpy(float), d_m, side="left"), 0, len(plan) - 1)
-    assert np.allclose(np.asarray(coloured.marker.color, float), plan["power_w"].to_numpy(float)[seg])
     # Hover: the grade of 200 + 30 sin(pi s / 3000) is 100 * 30 pi / 3000 cos(pi s / 3000) %; 0.1 point
     # covers the slope's smoothing (+-50 m, 0.05 % of it) and the GPX's 25 m chords.
     grade = np.asarray(coloured.customdata[:, 1], float)
@@ -141,7 +150,7 @@ def test_team_page_times_each_pull_at_its_speed(good, tmp_path):
     course, _ = read_course(good.course)
     table, _ = read_team_plan(folder)
     flat_map, profile = (f for _, f in team_plan_figures(course, table))
-    coloured = [t for t in flat_map.data if t.marker.color is not None and np.ndim(t.marker.color) == 1][0]
+    coloured = flat_map.data[0]
     d_m = 1000.0 * np.asarray(coloured.customdata[:, 0], float)
     # Independent of the durations column: the clock of constant-speed pulls, summed by hand.
     starts = np.concatenate([[0.0], ends[:-1]])
@@ -268,4 +277,4 @@ def test_a_real_courses_page_is_under_10_mb_with_every_trace_thinned(shared_data
     ys = np.concatenate([np.asarray(t.y, float) for t in flat_map.data])
     for got, want in ((xs, grid["east_m"]), (ys, grid["north_m"])):
         assert abs(got.min() - want.min()) < 30.0 and abs(got.max() - want.max()) < 30.0
-    assert flat_map.data[1].customdata[-1, 4] == clock(table["split_time_s"].iloc[-1])
+    assert flat_map.data[0].customdata[-1, 4] == clock(table["split_time_s"].iloc[-1])

@@ -18,8 +18,9 @@ import numpy as np
 import pandas as pd
 
 #: Points a trace keeps at most: a 44 km course on its 10 m grid is 4,400 points a trace and a
-#: dozen traces; 1,500 keep the shape of every climb (a point every 30 m) and the page small.
-MAX_POINTS = 1500
+#: dozen traces; 1,000 keep the shape of every climb (a point every 44 m on Tokyo's 44 km) and
+#: the page small and quick to draw.
+MAX_POINTS = 1000
 
 #: The page sends nothing: scripts and styles are the page's own, images only data: URLs.
 OFFLINE_CSP = ("default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; "
@@ -86,24 +87,45 @@ def hover_data(km, grade_pct, target_w, speed_kmh, time_s) -> np.ndarray:
                             np.round(speed_kmh, 2), [clock(t) for t in time_s]]).astype(object)
 
 
+def runs(values) -> list[tuple[int, int]]:
+    """[start, stop) index ranges of ``values`` holding one value each, in order."""
+    v = np.asarray(values)
+    cuts = np.flatnonzero(v[1:] != v[:-1]) + 1
+    edges = np.concatenate([[0], cuts, [len(v)]])
+    return list(zip(edges[:-1].tolist(), edges[1:].tolist()))
+
+
 def map_figure(east_m, north_m, colour_w, custom, hover=HOVER, colour_label="target (W)"):
-    """The course from above in metres east and north of the start, coloured by ``colour_w``,
-    with start and finish named in the legend."""
+    """The course from above in metres east and north of the start, coloured by ``colour_w`` [W],
+    with start and finish named in the legend.
+
+    One line a run of one colour (a segment, a pull: its value in the trace's ``meta``) and one
+    uncoloured line under them that hovers: a marker a point drew 1,500 SVG paths, the most of
+    the page's drawing time in the browser."""
     import plotly.graph_objects as go
+    from plotly.colors import sample_colorscale
 
     lo, hi = power_range_w(colour_w)
     fig = go.Figure()
-    fig.add_trace(go.Scatter(x=east_m, y=north_m, mode="lines", line={"color": "#bbb", "width": 6},
-                             hoverinfo="skip", showlegend=False))
-    fig.add_trace(go.Scatter(x=east_m, y=north_m, mode="markers", customdata=custom, hovertemplate=hover,
-                             marker={"color": colour_w, "cmin": lo, "cmax": hi, "colorscale": "Viridis", "size": 6,
-                                     "colorbar": {"title": {"text": colour_label}, "thickness": 12}},
-                             showlegend=False))
+    fig.add_trace(go.Scatter(x=east_m, y=north_m, mode="lines", line={"color": "#bbb", "width": 9},
+                             customdata=custom, hovertemplate=hover, showlegend=False, name="course"))
+    for a, b in runs(colour_w):
+        value = float(colour_w[a])
+        colour = sample_colorscale("Viridis", [(value - lo) / (hi - lo)])[0]
+        end = min(b + 1, len(east_m))  # to the next run's first point: no gap between them
+        fig.add_trace(go.Scatter(x=east_m[a:end], y=north_m[a:end], mode="lines", line={"color": colour, "width": 5},
+                                 hoverinfo="skip", showlegend=False, meta=value))
+    # The colour bar: two invisible points carry the scale.
+    fig.add_trace(go.Scatter(x=[east_m[0]] * 2, y=[north_m[0]] * 2, mode="markers", hoverinfo="skip",
+                             showlegend=False, marker={"color": [lo, hi], "colorscale": "Viridis", "cmin": lo,
+                                                       "cmax": hi, "opacity": 0, "size": 1,
+                                                       "colorbar": {"title": {"text": colour_label},
+                                                                    "thickness": 12}}))
     for i, name, symbol in ((0, "start", "triangle-up"), (-1, "finish", "square")):
         fig.add_trace(go.Scatter(x=[east_m[i]], y=[north_m[i]], mode="markers", name=name, hoverinfo="name",
                                  marker={"symbol": symbol, "size": 14, "color": "white",
                                          "line": {"color": "black", "width": 2}}))
-    fig.update_layout(margin={"l": 50, "r": 10, "t": 30, "b": 40}, template="plotly_white",
+    fig.update_layout(margin={"l": 50, "r": 10, "t": 30, "b": 40}, template="plotly_white", hovermode="closest",
                       legend={"orientation": "h", "y": -0.12}, autosize=True)
     fig.update_xaxes(title_text="east (m)")
     fig.update_yaxes(title_text="north (m)", scaleanchor="x", scaleratio=1)
