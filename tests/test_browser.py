@@ -133,11 +133,12 @@ def test_page_loads_offline_draws_and_is_not_blank(pages, driver, kind, window):
         # A map and a profile, each drawn: plotly draws every trace, axis and band as SVG paths.
         assert len(plots) == 2 and min(plots) > 10, plots
         # Hovering the profile at a point gives its km, grade, target, speed and elapsed time.
-        label = driver.execute_script(
-            "const d = document.querySelectorAll('.plotly-graph-div')[1];"
-            "Plotly.Fx.hover(d, [{curveNumber: 0, pointNumber: 5}], 'xy');"
-            "return Array.from(d.querySelectorAll('.hoverlayer .hovertext')).map(e => e.textContent).join(' ');")
-        assert all(w in label for w in ("km", "grade", "km/h", "elapsed", " W")), label
+        for i in (0, 1):  # the map's course line and the profile's first panel
+            label = driver.execute_script(
+                f"const d = document.querySelectorAll('.plotly-graph-div')[{i}];"
+                "Plotly.Fx.hover(d, [{curveNumber: 0, pointNumber: 5}], 'xy');"
+                "return Array.from(d.querySelectorAll('.hoverlayer .hovertext')).map(e => e.textContent).join(' ');")
+            assert all(w in label for w in ("km", "grade", "km/h", "elapsed", " W")), (i, label)
         width = driver.execute_script("return document.documentElement.scrollWidth")
         # Reads on a phone: the plots fit the window's width (the segment table scrolls on its own).
         assert width <= WINDOWS[window][0] + 1, width
