@@ -98,13 +98,18 @@ def test_full_run_makes_the_report(repo_copy):
               "results/report/tables/validation.md", "results/report/figures/convergence.png",
               "results/studies/ganna/demo-park-loop/missed-targets.parquet",
               "results/report/tables/robust.md", "results/report/figures/robust.png",
-              "results/report/race-plans/robust-plan-ganna-demo-park-loop.pdf"):
+              "results/report/race-plans/robust-plan-ganna-demo-park-loop.pdf",
+              "results/report/race-plans/race-plan-ganna-demo-park-loop.html"):
         assert (d / f).exists(), f
+    # The front page links the plan's HTML page and its FIT files.
+    front = (d / "results/report/index.html").read_text()
+    assert 'href="race-plans/race-plan-ganna-demo-park-loop.html"' in front
+    assert 'href="../plans/ganna/demo-park-loop/calm.workout.fit"' in front
     rob = json.loads((d / "results/robust/ganna/demo-park-loop/calm.json").read_text())["robust"]
     assert rob["objective"] == "p90" and rob["robust"]["p90_s"] <= rob["deterministic"]["p90_s"]
     assert "reference data absent" in (d / "results/report/tables/validation.md").read_text()
     for rule in ("course", "plan", "wind_grid", "random_winds", "rain_table", "missed_targets", "race_plan",
-                 "robust_plan", "robust_report", "robust_race_plan"):
+                 "robust_plan", "robust_report", "robust_race_plan", "plan_page"):
         assert any((d / "results" / "logs" / rule).rglob("*.log")), rule
         assert any((d / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
 
