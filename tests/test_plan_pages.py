@@ -278,3 +278,19 @@ def test_a_real_courses_page_is_under_10_mb_with_every_trace_thinned(shared_data
     for got, want in ((xs, grid["east_m"]), (ys, grid["north_m"])):
         assert abs(got.min() - want.min()) < 30.0 and abs(got.max() - want.max()) < 30.0
     assert flat_map.data[0].customdata[-1, 4] == clock(table["split_time_s"].iloc[-1])
+
+
+def test_a_profile_courses_page_has_no_map_and_says_so(good, tmp_path):
+    """A course given as distance and elevation (NAME.profile.csv, as Flanders 2021 in CI) has no
+    east/north: its page is the profile alone (a map of NaN drew an empty box)."""
+    course, plan, out = tmp_path / "flat.parquet", tmp_path / "calm.csv", tmp_path / "flat.html"
+    assert cli(["course", str(good.profile), "-o", str(course)]) == 0
+    assert cli(["optimize", "--course", str(course), "--rider", str(good.rider), "--rider-card", str(good.card),
+                "--level-count", "3", "-o", str(plan)]) == 0
+    grid, _ = read_course(course)
+    assert not np.isfinite(grid["east_m"]).any()
+    table, _, _ = read_plan(plan)
+    figures = race_plan_figures(grid, table, read_plan_trace(plan), tiles=True)
+    assert [k for k, _ in figures] == ["profile"]  # no map, tiles asked for or not
+    assert cli(["step", "plan-page", "--course", str(course), "--plan", str(plan), "-o", str(out)]) == 0
+    assert "no map" in out.read_text()

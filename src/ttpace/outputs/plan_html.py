@@ -190,8 +190,10 @@ def race_plan_figures(course: pd.DataFrame, plan: pd.DataFrame, trace: pd.DataFr
             ("energy left (%)", [("energy", 100.0 * trace["energy"].to_numpy(float)[idx], {})], False),
             ("corner radius (m)", [("radius", radius, {})], True)]
     edges = [float(plan["start_m"].iloc[0]) / 1000.0] + list(plan["end_m"].astype(float) / 1000.0)
-    figures = [("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), target_w, custom)),
-               ("profile", profile_figure(km, rows, custom, edges))]
+    figures = [("profile", profile_figure(km, rows, custom, edges))]
+    if _has_map(course):  # a profile course (NAME.profile.csv) has no map
+        figures.insert(0, ("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d),
+                                             target_w, custom)))
     if tiles and _has_coordinates(course):
         figures.insert(1, ("map", tile_map_figure(course_at(course, "lat_deg", d), course_at(course, "lon_deg", d),
                                                   target_w, custom)))
@@ -205,7 +207,7 @@ def race_plan_html(course: pd.DataFrame, plan: pd.DataFrame, summary: dict, trac
     header = [f"<p>{html.escape(subtitle)}</p>",
               f"<p>Finish in <b>{clock(summary['finish_time_s'])}</b> (elapsed time from the start; "
               "the splits below are elapsed times too).</p>" if summary.get("finish_time_s") else ""]
-    header += [f'<p class="warn">{html.escape(w["message"])} Check: {html.escape(w["check"])}</p>'
+    header += [f'<p class="warn">{html.escape(str(w["message"]))} Check: {html.escape(str(w.get("check", "")))}</p>'
                for w in summary.get("warnings", []) if isinstance(w, dict) and "message" in w]
     return page(title, "\n".join(header), figures, segment_table(course, plan), tiles)
 
@@ -250,9 +252,10 @@ def team_plan_figures(course: pd.DataFrame, table: pd.DataFrame, tiles: bool = F
             ("expected speed (km/h)", [("speed", speed_kmh, {"line": {"shape": "hv"}})], False),
             ("elapsed (min)", [("elapsed", time_s / 60.0, {})], False),
             ("energy left (%)", energy, False)]
-    figures = [("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), lead_w, custom,
-                                  TEAM_HOVER, "lead (W)")),
-               ("profile", profile_figure(km, rows, custom, list(ends_km), TEAM_HOVER))]
+    figures = [("profile", profile_figure(km, rows, custom, list(ends_km), TEAM_HOVER))]
+    if _has_map(course):
+        figures.insert(0, ("map", map_figure(course_at(course, "east_m", d), course_at(course, "north_m", d), lead_w,
+                                             custom, TEAM_HOVER, "lead (W)")))
     if tiles and _has_coordinates(course):
         figures.insert(1, ("map", tile_map_figure(course_at(course, "lat_deg", d), course_at(course, "lon_deg", d),
                                                   lead_w, custom, TEAM_HOVER)))
@@ -279,6 +282,10 @@ def pull_table(table: pd.DataFrame, ends_s) -> str:
     return ('<div class="wide"><table><tr><th>from km</th><th>to km</th><th>leader</th><th>leader (W)</th>'
             "<th>expected speed (km/h)</th><th>elapsed at its end (h:mm:ss)</th></tr>"
             f"{rows}</table></div>")
+
+
+def _has_map(course: pd.DataFrame) -> bool:
+    return {"east_m", "north_m"} <= set(course.columns) and bool(np.isfinite(course[["east_m", "north_m"]]).all().all())
 
 
 def _has_coordinates(course: pd.DataFrame) -> bool:
@@ -309,4 +316,7 @@ def page(title: str, header_html: str, figures, table_html: str, tiles: bool = F
             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
             f"<title>{html.escape(title)}</title><style>{STYLE}</style>"
             f'<script id="plotlyjs">{get_plotlyjs()}</script></head><body>'
-            f"<h1>{html.escape(title)}</h1>{header_html}\n" + "\n".join(divs) + f"\n{table_html}</body></html>\n")
+            f"<h1>{html.escape(title)}</h1>{header_html}\n"
+            + ("" if any(k == "map" for k, _ in figures) else "<p>A course given as a profile (distance and "
+               "elevation): no map.</p>\n")
+            + "\n".join(divs) + f"\n{table_html}</body></html>\n")
