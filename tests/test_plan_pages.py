@@ -63,7 +63,7 @@ def test_race_plan_page_draws_the_plans_numbers(good):
     assert np.allclose(coloured.x, 0.0, atol=2.0) and np.allclose(coloured.y, 1000.0 * km, atol=2.0)
     # Each coloured run is the target of the plan segments its points lie in (read off the CSV),
     # and its colour that target's place on the scale.
-    from plotly.colors import sample_colorscale
+    from plotly.colors import get_colorscale, sample_colorscale
 
     runs = [t for t in flat_map.data if t.meta is not None]
     assert [r.meta for r in runs] == pytest.approx(list(plan["power_w"]))
@@ -72,7 +72,7 @@ def test_race_plan_page_draws_the_plans_numbers(good):
         d_m = np.asarray(r.y, float)[:-1]  # the last point is the next run's first
         seg = np.clip(np.searchsorted(plan["end_m"].to_numpy(float), d_m - 2.0, side="left"), 0, len(plan) - 1)
         assert np.allclose(plan["power_w"].to_numpy(float)[seg], r.meta)
-        assert r.line.color == sample_colorscale("Viridis", [(r.meta - lo) / (hi - lo)])[0]
+        assert r.line.color == sample_colorscale(get_colorscale("Viridis"), [(r.meta - lo) / (hi - lo)])[0]
     d_m = 1000.0 * km
     # Hover: the grade of 200 + 30 sin(pi s / 3000) is 100 * 30 pi / 3000 cos(pi s / 3000) %; 0.1 point
     # covers the slope's smoothing (+-50 m, 0.05 % of it) and the GPX's 25 m chords.
@@ -294,3 +294,24 @@ def test_a_profile_courses_page_has_no_map_and_says_so(good, tmp_path):
     assert [k for k, _ in figures] == ["profile"]  # no map, tiles asked for or not
     assert cli(["step", "plan-page", "--course", str(course), "--plan", str(plan), "-o", str(out)]) == 0
     assert "no map" in out.read_text()
+
+
+def test_every_target_gets_a_colour_of_the_scale_at_its_ends_too():
+    """The plan's top and bottom targets sit on the colour scale's ends, a division of floats away
+    from 0 and 1 (a pipeline plan's 1.0000000000000002 failed plotly's colour lookup): 500 random
+    plans, each drawn without error and its extremes at the scale's two end colours."""
+    from plotly.colors import get_colorscale
+
+    from ttpace.outputs.plan_html import map_figure
+
+    ends = {get_colorscale("Viridis")[0][1], get_colorscale("Viridis")[-1][1]}
+    ends = {f"rgb({int(c[1:3], 16)}, {int(c[3:5], 16)}, {int(c[5:7], 16)})" for c in ends}
+    rng = np.random.default_rng(36)
+    for _ in range(500):
+        power = np.repeat(rng.uniform(150.0, 600.0, size=rng.integers(2, 8)), 3)
+        custom = np.zeros((len(power), 5), dtype=object)
+        fig = map_figure(np.arange(len(power), dtype=float), np.zeros(len(power)), power, custom)
+        colours = {t.meta: t.line.color for t in fig.data if t.meta is not None}
+        lo, hi = power_range_w(power)
+        if hi - lo == power.max() - power.min():  # the plan's own range: its extremes are the ends
+            assert {colours[power.min()], colours[power.max()]} == ends

@@ -103,15 +103,17 @@ def map_figure(east_m, north_m, colour_w, custom, hover=HOVER, colour_label="tar
     uncoloured line under them that hovers: a marker a point drew 1,500 SVG paths, the most of
     the page's drawing time in the browser."""
     import plotly.graph_objects as go
-    from plotly.colors import sample_colorscale
+    from plotly.colors import get_colorscale, sample_colorscale
 
+    scale = get_colorscale("Viridis")
     lo, hi = power_range_w(colour_w)
     fig = go.Figure()
     fig.add_trace(go.Scatter(x=east_m, y=north_m, mode="lines", line={"color": "#bbb", "width": 9},
                              customdata=custom, hovertemplate=hover, showlegend=False, name="course"))
     for a, b in runs(colour_w):
         value = float(colour_w[a])
-        colour = sample_colorscale("Viridis", [(value - lo) / (hi - lo)])[0]
+        # Clipped: the scale's ends are a division of floats away from the extreme values.
+        colour = sample_colorscale(scale, [min(max((value - lo) / (hi - lo), 0.0), 1.0)])[0]
         end = min(b + 1, len(east_m))  # to the next run's first point: no gap between them
         fig.add_trace(go.Scatter(x=east_m[a:end], y=north_m[a:end], mode="lines", line={"color": colour, "width": 5},
                                  hoverinfo="skip", showlegend=False, meta=value))
