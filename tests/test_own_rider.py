@@ -37,8 +37,9 @@ def walkthrough():
 
 def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsys):
     card, commands = walkthrough()
-    assert [c[1] for c in commands] == ["mmp", "fit", "aero", "course", "optimize", "export", "export", "step"]
-    assert commands[-1][2] == "race-plan"  # a step of the pipeline, run by hand
+    assert [c[1] for c in commands] == ["mmp", "fit", "aero", "course", "optimize", "export", "export", "step",
+                                        "step"]
+    assert [c[2] for c in commands[-2:]] == ["race-plan", "plan-page"]  # steps of the pipeline, run by hand
     (tmp_path / "data" / "riders").mkdir(parents=True)
     (tmp_path / "data" / "riders" / "me.yaml").write_text(card)
     shutil.copytree(REPO / "data" / "tracks", tmp_path / "data" / "tracks")
@@ -68,6 +69,11 @@ def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsy
     plan = pd.read_csv("results/plans/me/demo-park-loop/calm.csv")
     summary = json.loads((tmp_path / "results/plans/me/demo-park-loop/calm.json").read_text())
     assert summary["finish_time_s"] > 0 and np.isfinite(plan["split_time_s"]).all()
+    # The warnings the README names, kept in the fit's and the plan's JSON for the front page.
+    assert [w["kind"] for w in fitted["warnings"]] == ["small_w_prime", "curve_above_record"]
+    assert [w["kind"] for w in summary["warnings"]] == ["plan_above_record"]
+    assert "of the rider's best on record" in summary["warnings"][0]["message"]
+    assert (tmp_path / "results" / "me-race-plan.html").stat().st_size < 10e6
     with fitdecode.FitReader("results/plans/me/demo-park-loop/calm.workout.fit") as reader:
         steps = [f for f in reader if f.frame_type == fitdecode.FIT_FRAME_DATA and f.name == "workout_step"]
     # The park loop neither empties nor coasts, so the head unit gets one step a run of
