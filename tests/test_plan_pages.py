@@ -294,6 +294,14 @@ def test_a_profile_courses_page_has_no_map_and_says_so(good, tmp_path):
     assert [k for k, _ in figures] == ["profile"]  # no map, tiles asked for or not
     assert cli(["step", "plan-page", "--course", str(course), "--plan", str(plan), "-o", str(out)]) == 0
     assert "no map" in out.read_text()
+    # A team's plan on it likewise (the profile is 3,000 m long, as the test road).
+    folder, _, _ = _team_plan(tmp_path / "team", course)
+    from ttpace.outputs.plan_pages import read_team_plan
+
+    team, _ = read_team_plan(folder)
+    assert [k for k, _ in team_plan_figures(grid, team, tiles=True)] == ["profile"]
+    assert cli(["step", "team-page", "--course", str(course), "--plan", str(folder), "-o",
+                str(tmp_path / "team.html")]) == 0
 
 
 def test_every_target_gets_a_colour_of_the_scale_at_its_ends_too():
