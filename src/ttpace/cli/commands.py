@@ -324,6 +324,31 @@ STEPS = [
                "with, none if it had none; a plan of an earlier version: the plan file's name)"),
     ]),
 
+    Command("plan-page", steps.plan_page, "one self-contained HTML page of a plan (opens offline): map, profile, "
+            "targets, expected speed and time", files=[
+                COURSE,
+                input_file("--plan", required=True, help="plan CSV written by `ttpace optimize` (its JSON and trace "
+                           "beside it)"),
+                RIDER_CARD.but("rider card YAML: the rider's name on the page"),
+                output_file("-o", "--output", required=True, help="the page, NAME.html"),
+            ], extra=[
+                option("--rider-name", help="rider's name on the page when no --rider-card is given (default: the "
+                       "name on the card the plan was made with, else the plan's folder)"),
+                option("--course-name", help="course name on the page (default: the name `ttpace course` gave it)"),
+                option("--weather", help="weather scenario's name on the page (default: the plan's)"),
+                option("--tiles", action="store_true", help="add a map on OpenStreetMap tiles, which the browser "
+                       "then fetches (online only; the plain map stays)"),
+            ]),
+
+    Command("team-page", steps.team_page, "one self-contained HTML page of a team's plan (opens offline)", files=[
+        COURSE,
+        input_file("--plan", required=True, help="the team's plan folder (`ttpace team`: plan.csv, plan.json)"),
+        output_file("-o", "--output", required=True, help="the page, NAME.html"),
+    ], extra=[
+        option("--course-name", help="course name on the page (default: the name `ttpace course` gave it)"),
+        option("--tiles", action="store_true", help="add a map on OpenStreetMap tiles (online only)"),
+    ]),
+
     Command("rider-assumptions", steps.rider_assumptions, "every assumption of every rider card: its value, "
             "spread and source", files=[
                 RIDERS_DIR.but("folder of rider cards (NAME.yaml beside NAME.mmp.csv)"), PRIORS,
@@ -380,8 +405,12 @@ STEPS = [
                 FIGURE, TABLE,
             ], extra=[NAME]),
 
-    Command("report-index", steps.report_index, "index page of the report", files=[
+    Command("report-index", steps.report_index, "the report's front page (index.html, index.md beside it)", files=[
         input_file("--tables", nargs="*", default=[], help="tables (Markdown) to list in the index"),
+        input_file("--plan-summaries", nargs="*", default=[], help="plan JSONs (RIDER/COURSE/WEATHER.json) whose "
+                   "warnings the page shows first"),
+        input_file("--fits", nargs="*", default=[], help="fitted riders (`ttpace fit`) whose warnings the page "
+                   "shows first"),
         SETTINGS.but("the run's config, whose numbers the captions give: " + SETTINGS.help),
         output_file("--report-dir", required=True, help="folder of the report's figures and tables"),
     ]),

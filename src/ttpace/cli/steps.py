@@ -146,6 +146,28 @@ def race_plan(args):
     plots.save(fig, Path(args.output), formats=("png", "pdf"), metadata={"plan": args.plan}, tight=False)
 
 
+def plan_page(args):
+    from ttpace.cli.handlers import require_suffix
+    from ttpace.outputs.plan_pages import race_plan_page_file
+    from ttpace.planning.plans import plan_inputs
+
+    require_suffix("-o", args.output, ".html", "the page is HTML: give NAME.html")
+    check_paths({"--course": args.course, **plan_inputs("--plan", args.plan), "--rider-card": args.rider_card},
+                {"-o": Path(args.output)})
+    write_text(args.output, race_plan_page_file(args.course, args.plan, args.rider_card, args.rider_name,
+                                                args.course_name, args.weather, args.tiles))
+
+
+def team_page(args):
+    from ttpace.cli.handlers import require_suffix
+    from ttpace.outputs.plan_pages import team_plan_page_file
+
+    require_suffix("-o", args.output, ".html", "the page is HTML: give NAME.html")
+    check_paths({"--course": args.course, "--plan (plan.csv)": Path(args.plan) / "plan.csv",
+                 "--plan (plan.json)": Path(args.plan) / "plan.json"}, {"-o": Path(args.output)})
+    write_text(args.output, team_plan_page_file(args.course, args.plan, args.course_name, args.tiles))
+
+
 def rider_assumptions(args):
     from ttpace.analysis.race_inputs import read_priors
     from ttpace.analysis.validation import assumptions_table
@@ -221,9 +243,12 @@ def report_index(args):
     from ttpace.outputs.index_page import index_page
 
     report_dir = Path(args.report_dir)
-    check_paths({"--tables": args.tables}, {"--report-dir (md)": report_dir / "index.md",
-                                            "--report-dir (html)": report_dir / "index.html"})
-    md, page = index_page(report_dir, [Path(t) for t in args.tables], config_of(args))
+    from ttpace.outputs.run_warnings import gather_warnings
+
+    check_paths({"--tables": args.tables, "--plan-summaries": args.plan_summaries, "--fits": args.fits},
+                {"--report-dir (md)": report_dir / "index.md", "--report-dir (html)": report_dir / "index.html"})
+    md, page = index_page(report_dir, [Path(t) for t in args.tables], config_of(args),
+                          gather_warnings(args.plan_summaries, args.fits))
     write_text(report_dir / "index.md", md)
     write_text(report_dir / "index.html", page)
 
