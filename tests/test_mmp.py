@@ -239,3 +239,49 @@ def test_a_ride_given_twice_is_counted_once_with_a_warning(tmp_path, caplog):
         assert f"{repeat}: {what}: counted once" in caplog.text
         pd.testing.assert_frame_equal(df, distinct)
         assert df.set_index("duration_s").loc[1, "power_w"] == 420  # the other ride counted
+
+
+# --------------------------------------------------------------- rides with no power
+
+def test_a_ride_at_0_w_throughout_is_left_out_by_name(tmp_path, capsys):
+    """A unit with no power meter paired writes 0 W in every record: of several rides it is left
+    out with a warning naming it (its curve was 0 W, which `ttpace fit` then refused without
+    naming the ride); alone, it is refused in one line. Zeros among real readings (coasting)
+    are kept: the 1 s reference below is the brute-force mean with them."""
+    powered_w = [300] * 200 + [0] * 100 + [320] * 300
+    powered = fit_ride(tmp_path / "race.fit", powered_w)
+    zeros = fit_ride(tmp_path / "commute.fit", [0] * 900)
+    out = tmp_path / "me.mmp.csv"
+    assert cli(["mmp", str(powered), str(zeros), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"{zeros}: every power reading of the ride is 0 W (no power meter paired): left out of the curve" \
+        in err, err
+    curve = pd.read_csv(out, comment="#").set_index("duration_s")
+    reference = rolling_best(np.arange(600.0), np.array(powered_w, float), curve.index)
+    for d, power_w in curve["power_w"].items():
+        # The CSV rounds to 0.1 W: half of that is the most the two can differ by.
+        assert power_w == pytest.approx(reference[d], abs=0.05), d
+    assert curve["source"].str.contains("race.fit").all()
+    out.unlink()
+    assert cli(["mmp", str(zeros), "-o", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == \
+        f"ttpace: error: {zeros}: every power reading of the ride is 0 W (no power meter paired)"
+    assert not out.exists()
+
+
+def test_nothing_left_is_refused_naming_each_ride(tmp_path, capsys):
+    """Rides with 0 W throughout, with no power field at all, and with only implausible readings:
+    none left, so one line naming each file and what it lacks, and no curve written."""
+    rides = [fit_ride(tmp_path / "zeros.fit", [0] * 600), fit_ride(tmp_path / "nofield.fit", [None] * 600),
+             fit_ride(tmp_path / "glitch.fit", [5000] * 600)]
+    out = tmp_path / "me.mmp.csv"
+    assert cli(["mmp", *map(str, rides), "-o", str(out)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    refusal = [line for line in lines if line.startswith("ttpace: error:")]
+    assert len(refusal) == 1, lines
+    assert refusal[0] == (
+        f"ttpace: error: {tmp_path}: none of the 3 rides has a plausible power reading ("
+        f"{rides[0]}: every power reading of the ride is 0 W (no power meter paired); "
+        f"{rides[1]}: the ride has no power readings (no power meter); "
+        f"{rides[2]}: no power reading is plausible)")
+    assert not out.exists() and not list(tmp_path.glob(".me.mmp.csv*"))

@@ -21,6 +21,7 @@ when 45 does not divide 60. A fit uses the non-increasing envelope
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -229,8 +230,8 @@ class NoPowerError(InputError):
 def ride_power(ride: Ride, max_power_w=MAX_PLAUSIBLE_POWER_W):
     """(timestamps [s], power [W]) of the readings that carry a plausible power.
 
-    Readings above ``max_power_w`` are dropped as missing, with a warning; none left, or none
-    at all, raises :class:`NoPowerError`.
+    Readings above ``max_power_w`` are dropped as missing, with a warning; none left, none at
+    all, or only readings of 0 W (a unit with no power meter paired), raises :class:`NoPowerError`.
     """
     t = ride.data["time_s"].to_numpy(float)
     p = ride.data["power_w"].to_numpy(float)
@@ -248,6 +249,11 @@ def ride_power(ride: Ride, max_power_w=MAX_PLAUSIBLE_POWER_W):
     keep = has & ~spikes
     if not keep.any():
         raise NoPowerError(ride.path, "", "no power reading is plausible")
+    if not (p[keep] > 0).any():
+        # A head unit with no power meter paired writes 0 W in every record (the Edge 500 and
+        # others do): its curve would be 0 W at every duration, which `ttpace fit` then refused
+        # without naming the ride. Zeros among real readings are coasting and are kept.
+        raise NoPowerError(ride.path, "", f"every power reading of {ride.scope} is 0 W (no power meter paired)")
     return t[keep], p[keep]
 
 
@@ -306,8 +312,9 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     ``attrs["notes"]`` holds the warnings raised while reading the rides. A ride given twice
     (the same file, or another file with the same bytes: a copy) is counted once, with a
     warning: the curve is the same either way, but the rider meant to give two rides. Of
-    several rides, one without a plausible power reading (no power meter) is left out with a
-    warning (of one, or when none has power, it is refused).
+    several rides, one without a plausible power reading (no power field, or 0 W throughout: no
+    power meter) is left out with a warning naming it; of one, or when none has power, it is
+    refused in one line naming each ride and what it lacks.
     """
     best = np.full(len(durations_s), np.nan)
     source = [""] * len(durations_s)
@@ -335,7 +342,7 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
             message = f"{exc.problem}: left out of the curve"
             notes.append(f"{Path(path).name}: {message}")
             log.warning("%s: %s", path, message)
-            powerless.append(exc)
+            powerless.append((str(path), exc.problem))
             continue
         notes += [f"{Path(path).name}: {n}" for n in ride.notes]
         for i in range(len(durations_s)):
@@ -344,9 +351,10 @@ def mmp_from_rides(paths, durations_s=STANDARD_DURATIONS_S) -> pd.DataFrame:
     ok = np.isfinite(best)
     if powerless and len(powerless) == len(seen):
         if len(seen) == 1:  # one ride, given twice
-            raise powerless[0]
-        raise InputError(paths[0], "", f"none of the {len(seen)} rides has a plausible power reading (no power "
-                         f"meter, or every reading above {MAX_PLAUSIBLE_POWER_W:,.0f} W)")
+            raise NoPowerError(paths[0], "", powerless[0][1])
+        each = "; ".join(f"{name}: {problem}" for name, problem in powerless)
+        folder = os.path.commonpath([str(Path(p).resolve().parent) for p, _ in powerless])
+        raise InputError(folder, "", f"none of the {len(seen)} rides has a plausible power reading ({each})")
     if not ok.any():
         raise InputError(paths[0], "", "no ride is long enough for the shortest duration")
     d = np.asarray(durations_s)[ok]
