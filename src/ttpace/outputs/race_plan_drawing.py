@@ -17,7 +17,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ttpace.outputs.plots import SAVE_DPI as PAGE_DPI  # noqa: E402
-from ttpace.outputs.race_plan_sheet import ONE_COLUMN_MAX_ROWS, RacePlanSheet, race_plan_sheet  # noqa: E402
+from ttpace.outputs.race_plan_map import draw_map  # noqa: E402
+from ttpace.outputs.race_plan_sheet import (  # noqa: E402
+    ONE_COLUMN_MAX_ROWS,
+    TABLE_HEADER,
+    RacePlanSheet,
+    race_plan_sheet,
+)
 
 log = logging.getLogger(__name__)
 
@@ -28,20 +34,24 @@ A4_PORTRAIT_IN = (8.27, 11.69)
 #: the font's size as a fraction of the row's height (a cell's text with its padding).
 TABLE_ROW_MAX_IN = 0.3
 TABLE_FONT_OF_ROW = 0.7
-#: Smallest row font [pt] read on the bike; a table of smaller rows is warned of.
-TABLE_FONT_MIN_PT = 6.0
+#: Smallest type the page prints [pt]: 9 pt on A4 is read at arm's length (the side text was
+#: about 7 pt); a table of smaller rows is warned of.
+TABLE_FONT_MIN_PT = 9.0
+#: The notes' type [pt] beside the map (shrunk to fit, but never below TABLE_FONT_MIN_PT).
+NOTES_PT = 10.5
 #: Top of the page's title and foot of its table, fractions of the page: a quarter inch and
 #: more of paper (0.18 in was tight for a printer's margin).
 PAGE_TOP, PAGE_BOTTOM = 0.975, 0.025
 #: Height of a line of the page's title, a fraction of the page (13 pt with its spacing).
 TITLE_LINE_FRACTION = 0.0195
-#: Room a power label over the page's profile takes [in]: three digits at 8 pt are 0.21 in
-#: wide and 0.11 in tall, with a space between labels (0.24 in left "484484" touching).
-PROFILE_LABEL_WIDTH_IN, PROFILE_LABEL_HEIGHT_IN = 0.3, 0.13
+#: Room a power label over the page's profile takes [in]: three digits at 9 pt are 0.24 in
+#: wide and 0.125 in tall, with a space between labels (0.24 in left "484484" touching).
+PROFILE_LABEL_WIDTH_IN, PROFILE_LABEL_HEIGHT_IN = 0.34, 0.15
 #: At most 1/4 of a table column's texts shrink alone below TABLE_FONT_MIN_PT (see _fit_table_text).
 ALONE_FRACTION_DENOMINATOR = 4
-#: Letters of a line of the page's notes beside the map before it wraps.
-INFO_LINE_LETTERS = 52
+#: Width of a letter of the notes' (proportional) type, a fraction of its size: DejaVu Sans'
+#: lower-case letters and digits average about 0.55 em, wrapped a little short of it.
+NOTES_LETTER_EM = 0.55
 
 
 def race_plan_page(course, plan, summary, study, rider_name, course_name, weather_name, weather_spec,
@@ -58,49 +68,49 @@ def draw_race_plan(sheet: RacePlanSheet):
     fig = plt.figure(figsize=A4_PORTRAIT_IN, dpi=PAGE_DPI)  # texts are fitted at the dpi they are saved at
     # Below the title's lines (13 pt, a fiftieth of the page each) and the map's own title: a
     # fourth line (the missed-target range) ran into the map's.
-    gs = fig.add_gridspec(3, 2, height_ratios=[1.25, 0.8, 3.2] if sheet.long_table else [1.25, 1.0, 2.3],
-                          width_ratios=[1.0, 1.3], hspace=0.3,
-                          wspace=0.25,
-                          top=PAGE_TOP - TITLE_LINE_FRACTION * sheet.title_lines - 0.03, bottom=PAGE_BOTTOM,
-                          left=0.09, right=0.91)
+    # The table takes what its rows need at 12 pt, at most what is left under the map and the
+    # profile (its type then shrinks, not below 9 pt for 20 rows a column): a short plan's page
+    # had a quarter of it empty under the table.
+    top = PAGE_TOP - TITLE_LINE_FRACTION * sheet.title_lines - 0.02
+    usable_in = (top - PAGE_BOTTOM) * A4_PORTRAIT_IN[1]
+    rows_in = (sheet.rows_a_column + 1) * 12.0 / TABLE_FONT_OF_ROW / 72
+    table_share = min(0.44, max(0.2, rows_in / usable_in))
+    gs = fig.add_gridspec(3, 2, height_ratios=[0.38, 0.17, table_share],
+                          width_ratios=[1.0, 1.0], hspace=0.28, wspace=0.12,
+                          top=top, bottom=PAGE_BOTTOM,
+                          left=0.06, right=0.94)
     fig.suptitle(sheet.title, fontsize=13, fontweight="bold", y=PAGE_TOP)
-    _draw_map(fig, fig.add_subplot(gs[0, 0]), sheet.course, sheet.plan)
+    draw_map(fig, fig.add_subplot(gs[0, 0]), sheet)
     _draw_notes(fig, fig.add_subplot(gs[0, 1]), sheet.notes)
-    _draw_profile(fig, fig.add_subplot(gs[1, :]), sheet)
+    ax_prof = fig.add_subplot(gs[1, :])
+    box = ax_prof.get_position()  # room at both sides for the two axes' labels, inside the page
+    ax_prof.set_position([box.x0 + 0.02, box.y0, box.width - 0.05, box.height])
+    _draw_profile(fig, ax_prof, sheet)
     _draw_table(fig, gs[2, :], sheet)
     return fig
 
 
-def _draw_map(fig, ax_map, course, plan):
-    """The course from above, coloured by the power to hold, each segment's number at its start."""
-    if np.isfinite(course["east_m"]).all():
-        e, n = course["east_m"] / 1000, course["north_m"] / 1000
-        seg_of = np.searchsorted(plan["end_m"].to_numpy(), course["distance_m"].to_numpy(), side="left")
-        seg_of = np.minimum(seg_of, len(plan) - 1)
-        power = plan["power_w"].to_numpy()[seg_of]
-        sc = ax_map.scatter(e, n, c=power, s=4, cmap="plasma")
-        ax_map.plot(e.iloc[0], n.iloc[0], "g^", ms=9)
-        ax_map.plot(e.iloc[-1], n.iloc[-1], "rs", ms=7)
-        for i, row in plan.iterrows():
-            k = int(np.searchsorted(course["distance_m"], row["start_m"]))
-            ax_map.annotate(str(int(row["segment_id"])), (e.iloc[k], n.iloc[k]), fontsize=7)
-        ax_map.set_aspect("equal", adjustable="datalim")
-        ax_map.set(xlabel="East [km]", ylabel="North [km]")
-        fig.colorbar(sc, ax=ax_map, label="W", shrink=0.8)
-    else:
-        ax_map.axis("off")
-        ax_map.text(0.5, 0.5, "profile only:\nno map", ha="center", va="center")
-    ax_map.set_title("course", fontsize=10)
-
-
 def _draw_notes(fig, ax_info, notes):
-    """The notes beside the map, wrapped to the room there at 9 pt (a monospace letter 0.6 of
-    it: 52 letters in 3.9 in), shrunk if they still do not fit."""
+    """The notes beside the map, one paragraph each, wrapped to the room there at
+    :data:`NOTES_PT`, smaller (to :data:`TABLE_FONT_MIN_PT` at the least) if they do not fit,
+    and shrunk below it, with a warning, only if they still do not."""
     ax_info.axis("off")
     # A number keeps its unit on its line ("above 73 / km/h" was wrapped between them).
-    joined = [re.sub(r"(\d) (?=km/h|km|m\b|s\b|W\b|%)", "\\1\u00a0", line) for line in notes]
-    wrapped = [textwrap.fill(line, INFO_LINE_LETTERS, subsequent_indent="  ") for line in joined]
-    info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=9, family="monospace")
+    joined = [re.sub(r"(\d) (?=km/h|km|m\b|s\b|W\b|%)", "\\1\u00a0", line).replace(" W′", "\u00a0W′")
+              for line in notes]
+    renderer = fig.canvas.get_renderer()
+    box = ax_info.get_window_extent(renderer)
+    right = fig.bbox.x1 - 0.25 * fig.dpi  # a quarter inch of paper at the right
+    for size in (NOTES_PT, 10.0, 9.5, TABLE_FONT_MIN_PT):
+        letters = int((right - box.x0) / fig.dpi * 72 / (NOTES_LETTER_EM * size))
+        wrapped = [textwrap.fill(line, letters, subsequent_indent="   ") for line in joined]
+        info = ax_info.text(0.0, 1.0, "\n".join(wrapped), va="top", fontsize=size, linespacing=1.2)
+        drawn = info.get_window_extent(renderer)
+        if (drawn.y0 >= box.y0 and drawn.x1 <= right) or size == TABLE_FONT_MIN_PT:
+            break
+        info.remove()
+    if drawn.y0 < box.y0 or drawn.x1 > right:
+        log.warning("race-plan: the notes beside the map do not fit at %.0f pt: shrunk", TABLE_FONT_MIN_PT)
     _fit_text_to_box(fig, info, ax_info)
 
 
@@ -121,13 +131,13 @@ def _draw_profile(fig, ax_prof, sheet: RacePlanSheet):
     ax_prof.set_title("power to hold on each segment", fontsize=10)
     for lap, start_m in enumerate(sheet.lap_starts_m, start=2):
         ax_prof.axvline(start_m / 1000, color="0.3", lw=0.8, ls="--")
-        ax_prof.text(start_m / 1000, 0.02, f" lap {lap}", transform=ax_prof.get_xaxis_transform(), fontsize=8,
+        ax_prof.text(start_m / 1000, 0.02, f" lap {lap}", transform=ax_prof.get_xaxis_transform(), fontsize=9,
                      color="0.3", va="bottom", ha="left")
     for i, (start_m, end_m) in enumerate(sheet.tuck_spans_m):
         ax_prof.axvspan(start_m / 1000, end_m / 1000, color="C0", alpha=0.2, lw=0,
                         label="tuck: no pedalling" if i == 0 else None)
     if sheet.tuck_spans_m:
-        ax_prof.legend(loc="lower left", fontsize=8, frameon=False)
+        ax_prof.legend(loc="lower left", fontsize=9, frameon=False)
     _draw_wind(ax_prof, sheet.wind_arrows)
 
 
@@ -138,7 +148,7 @@ def _draw_wind(ax, arrows):
         return
     trans = ax.get_xaxis_transform()
     top = max(speed for _, speed, _, _ in arrows)
-    ax.text(0.995, 0.985, "wind at 10 m (north up), race clock", transform=ax.transAxes, fontsize=6.5, color="C0",
+    ax.text(0.995, 0.985, "wind at 10 m (north up), race clock", transform=ax.transAxes, fontsize=9, color="C0",
             ha="right", va="top")
     for where_m, speed, from_deg, clock_s in arrows:
         toward = np.radians(from_deg + 180.0)
@@ -148,7 +158,7 @@ def _draw_wind(ax, arrows):
             -24 * length * np.sin(toward), -24 * length * np.cos(toward)), textcoords="offset points",
             arrowprops={"arrowstyle": "->", "color": "C0", "lw": 1.4})
         ax.text(where_m / 1000, 0.74, f"{speed:.1f} m/s\n{int(clock_s // 60)}:{int(clock_s % 60):02d}",
-                transform=trans, fontsize=6.5, color="C0", ha="center", va="top")
+                transform=trans, fontsize=9, color="C0", ha="center", va="top")
 
 
 def _label_powers(fig, ax_prof, axp, plan, km):
@@ -165,7 +175,7 @@ def _label_powers(fig, ax_prof, axp, plan, km):
         # Back to the power last labelled after a segment too short for its own label: said already.
         repeat = bool(drawn) and drawn[-1][2] == label
         if (previous is None or round(row["power_w"]) != round(previous)) and clear and not repeat:
-            axp.text(at_km, at_w, label, ha="center", fontsize=8, color="C3")
+            axp.text(at_km, at_w, label, ha="center", fontsize=9, color="C3")
             drawn.append((at_km, at_w, label))
         previous = row["power_w"]
 
@@ -174,14 +184,28 @@ def _draw_table(fig, table_spec, sheet: RacePlanSheet):
     """The table in one or two columns under the profile; a warning where its texts are too
     small to read on the bike."""
     columns, rows_a_column, rows = sheet.table_columns, sheet.rows_a_column, sheet.rows
-    table_gs = table_spec.subgridspec(1, columns, wspace=0.04)
+    table_gs = table_spec.subgridspec(1, columns, wspace=0.03)
     small = []  # (font [pt], text, segment) of every text too small to read
+    tables = []
     for c in range(columns):
         ax_tab = fig.add_subplot(table_gs[0, c])
         ax_tab.axis("off")
-        size, too_small = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
-                                 [0.07, 0.19, 0.46, 0.28] if columns == 1 else [0.09, 0.2, 0.47, 0.24])
-        small += too_small
+        size, table = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
+                             [0.06, 0.15, 0.11, 0.38, 0.09, 0.21] if columns == 1
+                             else [0.08, 0.09, 0.15, 0.38, 0.11, 0.19], sheet.table_header)
+        tables.append(table)
+    # One size a column across both halves of a two-column table (each half had its own).
+    for c in range(len(TABLE_HEADER)):
+        least = min(np.median([cell.get_text().get_fontsize() for (_, cc), cell in t.get_celld().items() if cc == c])
+                    for t in tables)
+        for t in tables:
+            for (_, cc), cell in t.get_celld().items():
+                if cc == c and cell.get_text().get_fontsize() > least:
+                    cell.get_text().set_fontsize(least)
+    for c, table in enumerate(tables):
+        part = rows[c * rows_a_column:(c + 1) * rows_a_column]
+        small += [(text.get_fontsize(), text.get_text(), part[r - 1][0]) for (r, _), cell in table.get_celld().items()
+                  if r > 0 and (text := cell.get_text()).get_fontsize() < TABLE_FONT_MIN_PT]
     if size < TABLE_FONT_MIN_PT:
         log.warning("race-plan: %d segments make the table's rows %.1f pt, too small to read on the bike: plan "
                     "with fewer, longer segments (course.min_segment_length_m)", len(rows), size)
@@ -194,18 +218,19 @@ def _draw_table(fig, table_spec, sheet: RacePlanSheet):
                     TABLE_FONT_MIN_PT, segment, text, pt, ONE_COLUMN_MAX_ROWS)
 
 
-def _table(fig, ax, rows, rows_a_column, col_widths):
+def _table(fig, ax, rows, rows_a_column, col_widths, header):
     """The plan's table in ``ax``, from its top, rows as tall as ``rows_a_column`` rows and
     the header fill the axes (at most :data:`TABLE_ROW_MAX_IN`), the font as large as the
     row allows, then shrunk in a column whose texts do not all fit it. Returns the rows'
-    font size [pt] and ``(font [pt], text, segment)`` of each text below
-    :data:`TABLE_FONT_MIN_PT`."""
+    font size [pt] and the table."""
     box = ax.get_position()
     height_in = box.height * fig.get_figheight()
     row_in = min(TABLE_ROW_MAX_IN, height_in / (rows_a_column + 1))
     frac = row_in * (len(rows) + 1) / height_in
-    table = ax.table(cellText=rows, colLabels=["seg", "km", "W", "split"], cellLoc="center",
+    table = ax.table(cellText=rows, colLabels=header, cellLoc="center",
                      colWidths=col_widths, bbox=[0.0, 1.0 - frac, 1.0, frac])
+    for cell in table.get_celld().values():
+        cell.PAD = 0.04  # of the cell's width either side (0.1 left a half-page column's texts no room)
     table.auto_set_font_size(False)
     size = min(13.0, TABLE_FONT_OF_ROW * row_in * 72)
     table.set_fontsize(size)
@@ -213,9 +238,7 @@ def _table(fig, ax, rows, rows_a_column, col_widths):
         if r == 0:
             cell.set_text_props(fontweight="bold")
     _fit_table_text(fig, table)
-    small = [(text.get_fontsize(), text.get_text(), rows[r - 1][0]) for (r, _), cell in table.get_celld().items()
-             if r > 0 and (text := cell.get_text()).get_fontsize() < TABLE_FONT_MIN_PT]
-    return size, small
+    return size, table
 
 
 def _fit_text_to_box(fig, text, ax, margin_in=0.25):

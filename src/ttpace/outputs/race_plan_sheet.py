@@ -22,14 +22,20 @@ from ttpace.outputs.plots import race_clock
 #: Half the power axis of the race-plan page at least, as a fraction of the mean power [-].
 POWER_AXIS_MIN_HALF_SPAN = 0.10
 #: Most segments the page's table lists in one column; more go in two side by side (a 150 km
-#: course of 60 segments ran 2 in past the page's foot in one).
-ONE_COLUMN_MAX_ROWS = 32
+#: course of 60 segments ran 2 in past the page's foot in one; at 9 pt, the least the page
+#: prints, a row is 0.18 in and 32 rows took half the page).
+ONE_COLUMN_MAX_ROWS = 20
+#: Least gain of a climb [m]: the page's ▲top and the word "climb". A course's elevations come
+#: from GPS or a terrain model, a few metres off (SRTM's vertical error is about 5-10 m, Rodriguez
+#: et al. 2006): a bump of 9-10 m, once called a climb, may be no more than that; and 20 m at
+#: race speed is ridden over in well under a minute, carried by the speed, not paced as a climb.
+CLIMB_MIN_GAIN_M = 20.0
 #: Rows a column from which the table takes room from the map and the profile rather than
 #: shrinking its font.
 LONG_TABLE_ROWS = 20
 
 
-def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0, min_grade=0.01):
+def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=CLIMB_MIN_GAIN_M, min_grade=0.01):
     """Segment ends that are tops of climbs: elevation peaks at least min_gain_m [m] above the
     climb's foot, at a mean grade of at least min_grade (a fraction) from the foot.
 
@@ -37,7 +43,7 @@ def climb_tops(plan: pd.DataFrame, course: pd.DataFrame, min_gain_m=15.0, min_gr
     before the road, looking back, rises again by more than min_gain_m (a dip smaller than a
     climb's least gain does not end the climb; a larger one does, so a climb after a valley
     counts from that valley, not from the lowest point of the course). The grade keeps a false
-    flat off the page: 15 m over 4 km (0.4 %, a demo course's) is no climb a rider paces as one.
+    flat off the page: 20 m over 5 km (0.4 %, a demo course's) is no climb a rider paces as one.
     At 1 % gravity is more than half the air's resistance (90 kg, CdA 0.21 m², 40 km/h: 8.8 N
     against 15.2 N), at 0.4 % under a quarter. Grades are between segment ends, so a climb's
     reads lower than its steepest part: Tokyo's rise to the finish is 34 m over 1.76 km
@@ -81,21 +87,24 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
 
     ``has_map`` False (a course given as an elevation profile): its corners are unknown, not
     free, so no line says they cost 0 s."""
+    # "Your best" meant two things on one page (the fitted curve's power and the record's):
+    # each is named for what it is.
     h = summary.get("hardest_effort")
     lines = []
     if h:
         d = minutes_seconds(h["duration_s"])
-        lines.append(f"hardest effort: {d} at {h['ratio'] * 100:.0f} % of your best {d}"
-                     + (f" ({h['plan_w']:.0f} W)" if h.get("plan_w") is not None else "")
-                     + ("" if summary.get("within_curve", True) else " (beyond your curve!)"))
+        lines.append(f"hardest effort: {d}" + (f" at {h['plan_w']:.0f} W" if h.get("plan_w") is not None else "")
+                     + f", {h['ratio'] * 100:.0f} % of your fitted power curve for {d}"
+                     + ("" if summary.get("within_curve", True) else " (beyond the curve!)"))
     rec = summary.get("against_record")
     if rec:  # the curve is a fit: the rider's own bests say where it is more than the model's word
         d = minutes_seconds(rec["duration_s"])
-        lines.append(f"on record: {d} at {rec['ratio'] * 100:.1f} % of your best {d} ({rec['recorded_w']:.0f} W)"
+        lines.append(f"against your record: the plan's best {d} is {rec['ratio'] * 100:.0f} % of your "
+                     f"record for {d} ({rec['recorded_w']:.0f} W)"
                      + ("" if rec.get("within", True) else " (above it!)"))
         if h and h["duration_s"] > rec["longest_recorded_s"]:
-            lines.append(f"past {minutes_seconds(rec['longest_recorded_s'])}, your longest on record, "
-                         "the curve extrapolates")
+            lines.append(f"past {minutes_seconds(rec['longest_recorded_s'])}, your longest record, the fitted "
+                         "curve is extrapolated")
     if summary.get("saved_vs_even_s") is not None and summary.get("saved_vs_gradient_rule_s") is not None:
         lines.append(f"saves {_saved_s(summary['saved_vs_even_s'])} s on even pacing, "
                      f"{_saved_s(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
@@ -148,8 +157,8 @@ class RacePlanSheet:
     title: str
     #: Lines beside the map, unwrapped: length, speed, power, energy, checks, files, climb.
     notes: list[str]
-    #: The table: segment, kilometres, power to hold (with where it empties or tucks), split
-    #: (▲top at a climb's top).
+    #: The table: segment, kilometres, grade, power to hold (with where it empties or tucks),
+    #: expected speed, elapsed time (▲ at a climb's top), under :attr:`table_header`.
     rows: list[list[str]]
     #: Columns the table is set in (1, or 2 above :data:`ONE_COLUMN_MAX_ROWS` segments).
     table_columns: int
@@ -162,6 +171,10 @@ class RacePlanSheet:
     #: The wind where and when the rider passes: (distance [m], speed at 10 m [m/s], from [deg],
     #: the race clock there [s]), drawn as arrows over the profile (north up).
     wind_arrows: list[tuple[float, float, float, float]] = field(default_factory=list)
+
+    @property
+    def table_header(self) -> list[str]:
+        return TABLE_HEADER if self.table_columns == 1 else NARROW_TABLE_HEADER
 
     @property
     def title_lines(self) -> int:
@@ -198,9 +211,9 @@ def race_plan_sheet(course, plan, summary, study, rider_name, course_name, weath
         course=course, plan=plan,
         title=title_text(summary["finish_time_s"], miss, rider_name, course_name, weather_name, weather_spec)
         + robust_title(summary.get("robust")),
-        notes=note_lines(course, plan, summary, miss, head_unit_files, trace) + robust_lines(summary.get("robust"),
-                                                                                              plan),
-        rows=table_rows(plan, steps, set(climb_tops(plan, course))),
+        notes=note_lines(course, plan, summary, miss, head_unit_files, trace)
+        + robust_lines(summary.get("robust"), plan) + [table_key(len(plan) > ONE_COLUMN_MAX_ROWS)],
+        rows=table_rows(plan, steps, set(climb_tops(plan, course)), course, narrow=len(plan) > ONE_COLUMN_MAX_ROWS),
         table_columns=1 if len(plan) <= ONE_COLUMN_MAX_ROWS else 2,
         power_axis_w=(mid - half, mid + half),
         lap_starts_m=[float(m) for m in lap_starts_m(course)[1:]],  # where the targets start again
@@ -275,7 +288,8 @@ def robust_lines(rob, plan) -> list[str]:
         lines.append(f"{rob['objective']} {rob['gain_s']:.1f} s better than the fastest plan for the forecast; "
                      + (f"median {abs(cost):.1f} s {'slower' if cost > 0 else 'faster'}" if cost is not None else ""))
     lines.append(f"empty before the line in {r['emptied_share'] * 100:.0f} % of race days "
-                 f"(fastest plan: {d['emptied_share'] * 100:.0f} %); energy left {r['end_energy_mean']:.2f} on average")
+                 f"(fastest plan: {d['emptied_share'] * 100:.0f} %); energy above CP left at the line "
+                 f"{r['end_energy_mean'] * 100:.0f} % of W′ on average")
     b = rob.get("plan_b") or {}
     power = plan["power_w"].to_numpy(float)
     for side, word in (("windier", "windier"), ("calmer", "calmer")):
@@ -311,8 +325,10 @@ def note_lines(course, plan, summary, miss, head_unit_files=(), trace=None) -> l
     the plan's checks (:func:`plan_check_lines`), the head-unit files, and the climb's time
     planned and under missed targets."""
     finish_s, length_m = summary["finish_time_s"], course["distance_m"].iloc[-1]
-    lines = [f"length {length_m / 1000:.1f} km", f"average {length_m / finish_s * 3.6:.1f} km/h",
-             mean_power_line(plan, trace), f"energy left at the line {plan['energy_end'].iloc[-1]:.2f}"]
+    # energy_end is the fraction of W' (the work above CP) left: a percentage, with its name.
+    lines = [f"{length_m / 1000:.1f} km at {length_m / finish_s * 3.6:.1f} km/h on average",
+             mean_power_line(plan, trace),
+             f"energy above CP left at the line: {plan['energy_end'].iloc[-1] * 100:.0f} % of W′"]
     lines += plan_check_lines(summary, has_headings(course))
     if head_unit_files:  # the FIT workout and course written beside the plan (ttpace export)
         lines.append("on the head unit: " + ", ".join(Path(f).name for f in head_unit_files))
@@ -320,24 +336,74 @@ def note_lines(course, plan, summary, miss, head_unit_files=(), trace=None) -> l
         a, b = miss["stretch_m"]
         ends, splits = np.r_[plan["start_m"].iloc[0], plan["end_m"]], np.r_[0.0, plan["split_time_s"]]
         planned_s = float(np.interp(b, ends, splits) - np.interp(a, ends, splits))  # the stretch ends at segment ends
-        lines.append(f"climb {a / 1000:.1f}-{b / 1000:.1f} km: {race_clock(planned_s)} "
-                     f"({race_clock(miss['stretch_median_s'])} missing targets)")
+        # The study's stretch is a climb only if it climbs (the park loop's 9-10 m bump was one).
+        what = "climb" if stretch_gain_m(course, a, b) >= CLIMB_MIN_GAIN_M else "stretch"
+        lines.append(f"{what} km {a / 1000:.1f}-{b / 1000:.1f}: {race_clock(planned_s)} as planned, "
+                     f"{race_clock(miss['stretch_median_s'])} with targets missed (median)")
         if miss["p5_s"] > finish_s:
             # The title's range lies wholly above the expected time (Dygert's flat demo plan:
-            # 57:01.1 expected, 57:02.4 to 57:07.9): why, in words.
+            # 57:01.1 expected, 57:02.4 to 57:07.9): why, in plain words.
             emptied = miss.get("exhausted_fraction")
-            lines.append("missed targets only cost time: the plan is the fastest your energy allows, a watt under "
-                         "is lost and a watt over paid back later" + (f" ({emptied * 100:.0f} % of those races "
-                                                                       "empty early)" if emptied else ""))
+            lines.append("every missed target costs time: the plan already uses all your energy"
+                         + (f" ({emptied * 100:.0f} % of the races with targets missed ran out early)" if emptied
+                            else ""))
     return lines
 
 
-def table_rows(plan, steps, tops) -> list[list[str]]:
-    """The table's rows: segment, kilometres, power to hold (:func:`power_text`), split, with
-    ▲top at the segments (by position in ``plan``) in ``tops``."""
+def stretch_gain_m(course, start_m, end_m) -> float:
+    """The most the road climbs between ``start_m`` and ``end_m`` [m]: the highest point less the
+    lowest before it."""
+    d = course["distance_m"].to_numpy(float)
+    inside = (d >= start_m) & (d <= end_m)
+    e = course["elevation_m"].to_numpy(float)[inside]
+    return float(np.max(e - np.minimum.accumulate(e))) if e.size else 0.0
+
+
+def segment_grades(plan, course) -> np.ndarray:
+    """Each segment's mean grade [%]: its rise over its length, from its ends' elevations (the
+    segments file's, else the course's at the ends)."""
+    if "elevation_end_m" in plan and "elevation_start_m" in plan:
+        rise_m = plan["elevation_end_m"].to_numpy(float) - plan["elevation_start_m"].to_numpy(float)
+    else:
+        d, e = course["distance_m"].to_numpy(float), course["elevation_m"].to_numpy(float)
+        rise_m = np.interp(plan["end_m"], d, e) - np.interp(plan["start_m"], d, e)
+    return 100.0 * rise_m / (plan["end_m"].to_numpy(float) - plan["start_m"].to_numpy(float))
+
+
+def segment_speeds_kmh(plan) -> np.ndarray:
+    """Each segment's expected mean speed [km/h]: its length over the time between its splits."""
+    seg_s = np.diff(np.r_[0.0, plan["split_time_s"].to_numpy(float)])
+    return (plan["end_m"].to_numpy(float) - plan["start_m"].to_numpy(float)) / seg_s * 3.6
+
+
+#: The table's header: "split" was the race clock at a segment's end and nothing said so.
+TABLE_HEADER = ["seg", "km", "grade", "target W", "km/h", "elapsed"]
+#: ... of a table in two columns, each half the page: the kilometre where each segment ends
+#: (the next one starts there, the notes say so), so that every text fits at 9 pt.
+NARROW_TABLE_HEADER = ["seg", "km", "grade", "target W", "km/h", "elapsed"]
+#: A climb's top in the elapsed column, said in the notes under the map.
+TOP_MARK = " ▲"
+
+
+def table_key(narrow) -> str:
+    """The table's columns in words, under the notes."""
+    return ("km: where the segment ends; " if narrow else "") + \
+        "grade: the segment's mean; km/h: its expected mean speed; elapsed: the race time at its end; " \
+        "▲: the top of a climb"
+
+
+def table_rows(plan, steps, tops, course=None, narrow=False) -> list[list[str]]:
+    """The table's rows: segment, kilometres (where it ends only, if ``narrow``), mean grade,
+    power to hold (:func:`power_text`), expected speed, elapsed time at the segment's end, with
+    :data:`TOP_MARK` at the segments (by position in ``plan``) in ``tops``."""
     steps_of = {sid: grp for sid, grp in steps.groupby("segment_id")}
-    return [[f"{int(r.segment_id)}", f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}",
-             power_text(r, steps_of[r.segment_id]), race_clock(r.split_time_s) + (" ▲top" if i in tops else "")]
+    grades = segment_grades(plan, course) if course is not None or "elevation_end_m" in plan \
+        else np.full(len(plan), np.nan)
+    speeds = segment_speeds_kmh(plan)
+    return [[f"{int(r.segment_id)}", f"{r.end_m / 1000:.1f}" if narrow else f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}",
+             "" if not np.isfinite(grades[i]) else f"{round(grades[i], 1) + 0.0:+.1f} %",
+             power_text(r, steps_of[r.segment_id]), f"{speeds[i]:.1f}",
+             race_clock(r.split_time_s) + (TOP_MARK if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
 
 
