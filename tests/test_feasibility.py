@@ -165,8 +165,9 @@ def test_optimize_cli_writes_the_checks_and_the_page_says_them(tmp_path):
         pytest.approx(h)
     lines = plan_check_lines(summary)
     minutes, seconds = divmod(int(h["duration_s"]), 60)
-    assert lines[0] == f"hardest effort: {minutes}:{seconds:02d} at {h['ratio'] * 100:.0f} % of your best " \
-                       f"{minutes}:{seconds:02d} ({h['plan_w']:.0f} W)"
+    # "Your best" meant the fitted curve here and the record below: each is named.
+    assert lines[0] == f"hardest effort: {minutes}:{seconds:02d} at {h['plan_w']:.0f} W, {h['ratio'] * 100:.0f} % " \
+                       f"of your fitted power curve for {minutes}:{seconds:02d}"
     def said(x):  # tenths under 10 s
         return f"{x:.1f}" if abs(x) < 10 else f"{x:.0f}"
 
@@ -175,7 +176,8 @@ def test_optimize_cli_writes_the_checks_and_the_page_says_them(tmp_path):
     rec = summary["against_record"]
     assert rec["duration_s"] == 240.0 and rec["recorded_w"] == 607.0 and rec["longest_recorded_s"] == 1200.0
     assert rec["within"] is True and rec["ratio"] < 1.0
-    assert lines[1] == f"on record: 4:00 at {rec['ratio'] * 100:.1f} % of your best 4:00 (607 W)"
+    assert lines[1] == f"against your record: the plan's best 4:00 is {rec['ratio'] * 100:.0f} % of your record " \
+                       "for 4:00 (607 W)"
     assert lines[2] == (f"saves {said(summary['saved_vs_even_s'])} s on even pacing, "
                         f"{said(summary['saved_vs_gradient_rule_s'])} s on a gradient rule")
     # The park loop's twenty right-angle corners cost time (issue 11 wants it on the page).

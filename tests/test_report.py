@@ -174,26 +174,28 @@ def test_climb_tops_are_climbs_not_false_flats():
         plan = {"start_m": ends - seg_m, "end_m": ends, "elevation_start_m": e[:-1], "elevation_end_m": e[1:]}
         return climb_tops(pd.DataFrame(plan), course=None)
 
-    # 15 m over 4 km (0.4 %): the false flat that was marked; 15 m over 500 m (3 %) is a climb.
-    assert tops([0, 4, 8, 12, 15, 10, 5]) == []
-    assert tops([0, 4, 8, 12, 15, 10, 5], seg_m=125.0) == [3]
+    # 20 m over 4 km (0.5 %): a false flat; 20 m over 500 m (4 %) is a climb; 15 m over 500 m
+    # (3 %) is not: under CLIMB_MIN_GAIN_M, a bump (the park loop's 9-10 m was called a climb).
+    assert tops([0, 5, 10, 15, 20, 10, 5]) == []
+    assert tops([0, 5, 10, 15, 20, 10, 5], seg_m=125.0) == [3]
+    assert tops([0, 4, 8, 12, 15, 10, 5], seg_m=125.0) == []
     # A 10 m bump after a descent is no climb, though it stands 30 m above the course's lowest
     # point (the foot is the valley before it); the climb before it is one.
     assert tops([0, 100, 20, 30, 25]) == [0]
-    # A dip of less than min_gain_m does not end a climb: the top at 35 counts its 35 m from the
+    # A dip of less than min_gain_m does not end a climb: the top at 45 counts its 45 m from the
     # bottom, not 10 m from the 5 m dip (the ramp before the dip is a top of its own). A larger
     # dip does end it: Tokyo's rise to the lap line, 548 -> 593 m, after a top at 580 m and a
     # dip through 560 m, counts from 548 (45 m at 2.25 %).
-    assert tops([0, 30, 25, 35]) == [0, 2]
+    assert tops([0, 40, 35, 45]) == [0, 2]
     assert tops([500, 580, 560, 548, 561, 593, 590]) == [0, 4]
     # A peak lower than an earlier top counts from its own foot: 100 m down, then 50 m up at
-    # 2.5 % (a top), or 15 m up at 0.75 % (not one).
+    # 2.5 % (a top), or 15 m up at 0.75 % (not one: under 20 m).
     assert tops([0, 50, 100, 50, 0, 25, 50, 0]) == [1, 5]
     assert tops([0, 50, 100, 50, 0, 5, 15, 0]) == [1]
     # A plateau at the top: its last end is the top, the climb below it counted.
     assert tops([0, 30, 60, 60, 30]) == [2]
-    # The gain must be its own: a rise of 14 m is below min_gain_m whatever the grade.
-    assert tops([0, 7, 14, 0], seg_m=100.0) == []
+    # The gain must be its own: a rise of 19 m is below min_gain_m whatever the grade.
+    assert tops([0, 9, 19, 0], seg_m=100.0) == []
 
 
 def test_race_plan_power_axis_spans_a_tenth_of_the_mean_either_side(tmp_path):
@@ -272,8 +274,8 @@ def test_race_plan_says_where_the_energy_runs_out_near_a_segments_end(tmp_path):
         rows = {}
         for (r, c), cell in table.get_celld().items():
             rows.setdefault(r, {})[c] = cell.get_text().get_text()
-        assert rows[len(plan)][2] == expected, rows[len(plan)]
-        assert not any("from km" in row[2] for row in rows.values())
+        assert rows[len(plan)][3] == expected, rows[len(plan)]
+        assert not any("from km" in row[3] for row in rows.values())
         plt.close(fig)
 
 
@@ -299,7 +301,7 @@ def test_race_plan_says_where_the_rider_tucks():
     fig = race_plan_page(make_course(3000.0, lambda d: 100 - d / 100), plan, summary, None, "A", "c", "calm", {},
                          trace=trace)
     (table,) = [t for ax in fig.axes for t in ax.tables]
-    power_column = [table[r, 2].get_text().get_text() for r in (1, 2, 3)]
+    power_column = [table[r, 3].get_text().get_text() for r in (1, 2, 3)]
     assert power_column == ["400", "350, tuck 500 m", "300, 280 last 600 m, tuck 200 m"]
 
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
@@ -318,7 +320,7 @@ def test_race_plan_says_where_the_rider_tucks():
     fig = race_plan_page(make_course(3000.0, lambda d: 100 - d / 100), plan, summary, None, "A", "c", "calm", {},
                          trace=trace)
     (table,) = [t for ax in fig.axes for t in ax.tables]
-    assert [table[r, 2].get_text().get_text() for r in (1, 2, 3)] == ["400, tuck 300 m", "tuck (else 350)",
+    assert [table[r, 3].get_text().get_text() for r in (1, 2, 3)] == ["400, tuck 300 m", "tuck (else 350)",
                                                                        "300, 280 last 600 m, tuck 300 m"]
     plt.close(fig)
 
@@ -337,6 +339,7 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
 
     from ttpace.outputs import plots
     from ttpace.outputs.race_plan_drawing import TABLE_FONT_MIN_PT, race_plan_page
+    from ttpace.outputs.race_plan_sheet import ONE_COLUMN_MAX_ROWS, TABLE_HEADER
 
     course = make_course(150_000.0, lambda d: 100 + 50 * np.sin(d / 9000))
     b = np.linspace(0.0, 150_000.0, segments + 1)
@@ -362,9 +365,9 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
                 assert note.get_window_extent(renderer).y0 >= ax.get_window_extent(renderer).y0 - 0.5
                 assert note.get_fontsize() >= 7.5, note.get_fontsize()
     tables = [t for ax in fig.axes for t in ax.tables]
-    assert len(tables) == (1 if segments <= 32 else 2)
+    assert len(tables) == (1 if segments <= ONE_COLUMN_MAX_ROWS else 2)
     cells = [c for t in tables for c in t.get_celld().values()]
-    assert len(cells) == 4 * (segments + len(tables))
+    assert len(cells) == len(TABLE_HEADER) * (segments + len(tables))
     for cell in cells:
         box, text = cell.get_window_extent(renderer), cell.get_text().get_window_extent(renderer)
         assert text.x0 >= box.x0 and text.x1 <= box.x1, (cell.get_text().get_text(), text.width, box.width)
@@ -374,7 +377,7 @@ def test_race_plan_table_text_fits_its_cells_and_the_page_is_a4(segments, tmp_pa
     # splits "1:45:45.8 ▲top"): those shrink alone, at most a quarter of the column; where more
     # would (the kilometres of three digits), the column has one size.
     for t in tables:
-        for c in range(4):
+        for c in range(len(TABLE_HEADER)):
             sizes = [round(cell.get_text().get_fontsize(), 6) for (r, cc), cell in t.get_celld().items() if cc == c]
             readable = {s for s in sizes if s >= TABLE_FONT_MIN_PT}
             assert len(readable) <= 1, (c, readable)
@@ -418,10 +421,12 @@ def test_race_plan_page_gives_the_power_ridden_and_the_plans_own_climb_time():
     fig = race_plan_page(make_course(3000.0, lambda d: d / 100), plan, {"finish_time_s": 200.0}, study, "A",
                          "c", "calm", {}, trace=trace)
     said = " ".join(" ".join(t.get_text() for t in fig.findobj(plt.Text)).split())  # lines wrap on the page
-    assert "climb 1.0-2.0 km: 1:20.0 (1:23.2 missing targets)" in said and "mean power 275 W" in said
-    # The range (3:21.0 to 3:29.0) lies above the expected 3:20.0: the page says why.
-    assert "missed targets only cost time: the plan is the fastest your energy allows, a watt under is lost and " \
-           "a watt over paid back later (68 % of those races empty early)" in said
+    # The stretch rises 10 m (1 % over 1 km): under CLIMB_MIN_GAIN_M, so not called a climb.
+    assert "stretch km 1.0-2.0: 1:20.0 as planned, 1:23.2 with targets missed (median)" in said
+    assert "mean power 275 W" in said
+    # The range (3:21.0 to 3:29.0) lies above the expected 3:20.0: the page says why, in plain words.
+    assert "every missed target costs time: the plan already uses all your energy (68 % of the races with targets " \
+           "missed ran out early)" in said
     plt.close(fig)
     # A range that holds the expected time needs no such word.
     study["missed_targets"]["p5_s"] = 199.0
@@ -616,16 +621,21 @@ def test_race_plan_sheet_says_the_plans_numbers():
                                         f"if each target is missed by 2 % (sd): {race_clock(288.0)} to "
                                         f"{race_clock(295.0)} (5-95 %)", "planned for: calm, dry road"]
     assert sheet.title_lines == 4
-    assert sheet.notes[:4] == ["length 3.0 km", f"average {3000 / 290 * 3.6:.1f} km/h",
+    # Each number with its unit: energy_end 0.05 is 5 % of W' (it read "0.05").
+    assert sheet.notes[:3] == [f"3.0 km at {3000 / 290 * 3.6:.1f} km/h on average",
                                f"mean target {np.average([420, 400, 300], weights=[100, 105, 85]):.0f} W",
-                               "energy left at the line 0.05"]
+                               "energy above CP left at the line: 5 % of W′"]
     assert "saves 3.2 s on even pacing, 1.0 s on a gradient rule" in sheet.notes
     assert "on the head unit: calm.workout.fit" in sheet.notes
-    assert f"climb 0.0-2.0 km: {race_clock(205.0)} ({race_clock(206.0)} missing targets)" in sheet.notes
-    # One row a segment: its number, kilometres, power and split; the climb's top at segment 2's end.
-    assert sheet.rows == [["1", "0.0–1.0", "420", race_clock(100.0)],
-                          ["2", "1.0–2.0", "400", race_clock(205.0) + " ▲top"],
-                          ["3", "2.0–3.0", "300", race_clock(290.0)]]
+    assert f"climb km 0.0-2.0: {race_clock(205.0)} as planned, {race_clock(206.0)} with targets missed (median)" \
+        in sheet.notes
+    # One row a segment: its number, kilometres, grade (40 m over 2 km up, 40 m over 1 km down:
+    # +2.0, +2.0, -2.0 %), power, speed (1 km in 100, 105 and 85 s: 36.0, 34.3, 42.4 km/h) and
+    # elapsed time; the climb's top (40 m, over CLIMB_MIN_GAIN_M) at segment 2's end.
+    assert sheet.rows == [["1", "0.0–1.0", "+2.0 %", "420", "36.0", race_clock(100.0)],
+                          ["2", "1.0–2.0", "+2.0 %", "400", "34.3", race_clock(205.0) + " ▲"],
+                          ["3", "2.0–3.0", "-2.0 %", "300", "42.4", race_clock(290.0)]]
+    assert sheet.table_header == ["seg", "km", "grade", "target W", "km/h", "elapsed"]
     assert (sheet.table_columns, sheet.rows_a_column, sheet.long_table) == (1, 3, False)
     half = max(0.5 * 120 * 1.15 + 6.0, POWER_AXIS_MIN_HALF_SPAN * plan["power_w"].mean())
     assert sheet.power_axis_w == pytest.approx((360.0 - half, 360.0 + half))

@@ -285,6 +285,8 @@ $defs:
         $ref: '#/$defs/LevelsConfig'
       tree:
         $ref: '#/$defs/TreeConfig'
+      targets:
+        $ref: '#/$defs/TargetsConfig'
     title: OptimizerConfig
     type: object
   ReportConfig:
@@ -471,6 +473,36 @@ $defs:
       convergence:
         $ref: '#/$defs/ConvergenceConfig'
     title: StudiesConfig
+    type: object
+  TargetsConfig:
+    additionalProperties: false
+    description: 'Neighbouring targets merged where the head unit cannot tell them apart and it costs
+
+      next to nothing (a flat course''s 34 targets between 389 and 397 W saved 0.5 s over one).'
+    properties:
+      merge:
+        default: true
+        description: Merge neighbouring segments whose targets differ by less than band_fraction (one
+          within the other's band), while the merged plan, raced by the simulator, is at most max_cost_s
+          slower than the optimiser's.
+        title: Merge
+        type: boolean
+      band_fraction:
+        default: 0.03
+        description: The head unit's band about a target, a fraction of it (the FIT workout's +-3 %).
+        maximum: 0.2
+        minimum: 0
+        title: Band Fraction
+        type: number
+      max_cost_s:
+        default: 1.0
+        description: Most time the merged plan may lose on the optimiser's, raced by the same simulator
+          [s]; the plan's JSON and its page say what it cost.
+        maximum: 600
+        minimum: 0
+        title: Max Cost S
+        type: number
+    title: TargetsConfig
     type: object
   TeamConfig:
     additionalProperties: false

@@ -75,7 +75,9 @@ def draw_race_plan(sheet: RacePlanSheet):
     usable_in = (top - PAGE_BOTTOM) * A4_PORTRAIT_IN[1]
     rows_in = (sheet.rows_a_column + 1) * 12.0 / TABLE_FONT_OF_ROW / 72
     table_share = min(0.44, max(0.2, rows_in / usable_in))
-    gs = fig.add_gridspec(3, 2, height_ratios=[0.38, 0.17, table_share],
+    # A long table (30 rows a column) takes from the map and the profile, down to 8 pt rows.
+    heights = [0.38, 0.17, table_share] if not sheet.long_table else [0.3, 0.15, 0.62]
+    gs = fig.add_gridspec(3, 2, height_ratios=heights,
                           width_ratios=[1.0, 1.0], hspace=0.28, wspace=0.12,
                           top=top, bottom=PAGE_BOTTOM,
                           left=0.06, right=0.94)
@@ -84,7 +86,7 @@ def draw_race_plan(sheet: RacePlanSheet):
     _draw_notes(fig, fig.add_subplot(gs[0, 1]), sheet.notes)
     ax_prof = fig.add_subplot(gs[1, :])
     box = ax_prof.get_position()  # room at both sides for the two axes' labels, inside the page
-    ax_prof.set_position([box.x0 + 0.02, box.y0, box.width - 0.05, box.height])
+    ax_prof.set_position([box.x0 + 0.03, box.y0, box.width - 0.06, box.height])
     _draw_profile(fig, ax_prof, sheet)
     _draw_table(fig, gs[2, :], sheet)
     return fig
@@ -146,6 +148,10 @@ def _draw_wind(ax, arrows):
     way), its speed and the race clock under it, along the top of the profile."""
     if not arrows or not any(speed > 0 for _, speed, _, _ in arrows):
         return
+    if len({(round(speed, 1), round(from_deg)) for _, speed, from_deg, _ in arrows}) == 1:
+        return  # one wind all day: the map's arrow says it, six copies here only hid the powers
+    renderer = ax.figure.canvas.get_renderer()
+    taken = [t.get_window_extent(renderer) for a in ax.figure.axes if a.bbox.overlaps(ax.bbox) for t in a.texts]
     trans = ax.get_xaxis_transform()
     top = max(speed for _, speed, _, _ in arrows)
     ax.text(0.995, 0.985, "wind at 10 m (north up), race clock", transform=ax.transAxes, fontsize=9, color="C0",
@@ -157,8 +163,13 @@ def _draw_wind(ax, arrows):
         ax.annotate("", xy=(where_m / 1000, 0.86), xycoords=trans, xytext=(
             -24 * length * np.sin(toward), -24 * length * np.cos(toward)), textcoords="offset points",
             arrowprops={"arrowstyle": "->", "color": "C0", "lw": 1.4})
-        ax.text(where_m / 1000, 0.74, f"{speed:.1f} m/s\n{int(clock_s // 60)}:{int(clock_s % 60):02d}",
-                transform=trans, fontsize=9, color="C0", ha="center", va="top")
+        text = ax.text(where_m / 1000, 0.74, f"{speed:.1f} m/s\n{int(clock_s // 60)}:{int(clock_s % 60):02d}",
+                       transform=trans, fontsize=9, color="C0", ha="center", va="top")
+        box = text.get_window_extent(renderer)
+        if any(box.overlaps(t) for t in taken):
+            text.remove()  # on a power's label: the arrow says the direction, the label the power
+        else:
+            taken.append(box)
 
 
 def _label_powers(fig, ax_prof, axp, plan, km):
@@ -192,7 +203,7 @@ def _draw_table(fig, table_spec, sheet: RacePlanSheet):
         ax_tab.axis("off")
         size, table = _table(fig, ax_tab, rows[c * rows_a_column:(c + 1) * rows_a_column], rows_a_column,
                              [0.06, 0.15, 0.11, 0.38, 0.09, 0.21] if columns == 1
-                             else [0.08, 0.09, 0.15, 0.38, 0.11, 0.19], sheet.table_header)
+                             else [0.08, 0.09, 0.15, 0.36, 0.12, 0.2], sheet.table_header)
         tables.append(table)
     # One size a column across both halves of a two-column table (each half had its own).
     for c in range(len(TABLE_HEADER)):

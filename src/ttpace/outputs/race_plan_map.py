@@ -107,7 +107,7 @@ def draw_map(fig, ax, sheet):
     if box is not None:
         inset = _draw_inset(ax, e, n, power, norm, box, corners)
     _scale_bar(ax)
-    _draw_map_wind(ax, sheet.wind_arrows)
+    _draw_map_wind(ax, sheet.wind_arrows, _emptiest_corner(ax, e, n, corners, size=0.3))
     ax.set_title("course, coloured by target power", fontsize=10)
     place_segment_labels(fig, ax, e, n, plan, course, avoid=[inset] if inset is not None else [])
 
@@ -194,7 +194,7 @@ def _leg_gap_km(e, n, box):
     return float(min(gaps)) if gaps else DOUBLED_BACK_M / 1000
 
 
-def _draw_map_wind(ax, arrows):
+def _draw_map_wind(ax, arrows, corner):
     """The wind as one arrow the way it blows (north up), its speed under it: a forecast's
     wind that turns along the course is drawn as its mean over the places the page lists."""
     if not arrows or not any(speed > 0 for _, speed, _, _ in arrows):
@@ -206,7 +206,7 @@ def _draw_map_wind(ax, arrows):
     if mean_speed == 0:
         return
     ux, uy = east / mean_speed, north / mean_speed
-    cx, cy = 0.9, 0.12
+    cx, cy = corner[0] + 0.17, corner[1] + 0.2  # in the corner with the least road under it
     ax.annotate("", xy=(cx + 0.07 * ux, cy + 0.07 * uy), xytext=(cx - 0.07 * ux, cy - 0.07 * uy),
                 xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": "C0", "lw": 2})
     varies = np.ptp(speed) > 0.5 or np.ptp(np.degrees(toward) % 360) > 10
@@ -219,14 +219,15 @@ def _label_groups(e, n, plan, course, near_km):
     another (a lap's segments on the last lap's) share a label, "1/17"."""
     groups = []  # [x, y, [ids]]
     d = course["distance_m"].to_numpy(float)
-    for row in plan.itertuples():
-        k = min(int(np.searchsorted(d, row.start_m)), e.size - 1)
+    labels = plan["label"] if "label" in plan else plan["segment_id"].astype(int).astype(str)
+    for label, start_m in zip(labels, plan["start_m"]):
+        k = min(int(np.searchsorted(d, start_m)), e.size - 1)
         for g in groups:
             if np.hypot(g[0] - e[k], g[1] - n[k]) < near_km:
-                g[2].append(int(row.segment_id))
+                g[2].append(label)
                 break
         else:
-            groups.append([e[k], n[k], [int(row.segment_id)]])
+            groups.append([e[k], n[k], [label]])
     return groups
 
 
@@ -251,11 +252,12 @@ def place_segment_labels(fig, ax, e, n, plan, course, avoid=()):
     legend = ax.get_legend()
     if legend is not None:
         taken.append(legend.get_window_extent(renderer))
-    offsets = [(r * np.cos(a), r * np.sin(a)) for r in (7, 14, 22, 32, 44, 58) for a in np.radians(np.arange(45, 405, 45))]
+    offsets = [(r * np.cos(a), r * np.sin(a)) for r in (7, 14, 22, 32, 44, 58)
+               for a in np.radians(np.arange(45, 405, 45))]
     placed = []
     to_data = ax.transData.inverted()
     for x, y, ids in groups:
-        label = "/".join(str(i) for i in ids)
+        label = "/".join(ids)
         at = ax.transData.transform((x, y))
         for dx, dy in offsets:
             tx, ty = to_data.transform(at + np.array([dx, dy]) * fig.dpi / 72)

@@ -204,6 +204,8 @@ def race_plan_sheet(course, plan, summary, study, rider_name, course_name, weath
     exhausted_w = summary.get("exhausted_power_w", summary.get("cp_w"))  # what an empty rider can hold
     # As the head unit's workout: split where the energy runs out and where the rider coasts.
     steps = plan_steps(plan, exhausted_w, trace)
+    segments = plan
+    plan = target_rows(segments, merged_groups(summary, segments))  # a row a target, as the workout's steps
     lo, hi = float(plan["power_w"].min()), float(plan["power_w"].max())
     # At least ±10 % of the mean power in view: a plan varied by 5 W must not read as a cliff.
     mid, half = 0.5 * (lo + hi), max(0.5 * (hi - lo) * 1.15 + 6.0, POWER_AXIS_MIN_HALF_SPAN * plan["power_w"].mean())
@@ -211,8 +213,8 @@ def race_plan_sheet(course, plan, summary, study, rider_name, course_name, weath
         course=course, plan=plan,
         title=title_text(summary["finish_time_s"], miss, rider_name, course_name, weather_name, weather_spec)
         + robust_title(summary.get("robust")),
-        notes=note_lines(course, plan, summary, miss, head_unit_files, trace)
-        + robust_lines(summary.get("robust"), plan) + [table_key(len(plan) > ONE_COLUMN_MAX_ROWS)],
+        notes=note_lines(course, segments, summary, miss, head_unit_files, trace)
+        + robust_lines(summary.get("robust"), segments) + [table_key(len(plan) > ONE_COLUMN_MAX_ROWS)],
         rows=table_rows(plan, steps, set(climb_tops(plan, course)), course, narrow=len(plan) > ONE_COLUMN_MAX_ROWS),
         table_columns=1 if len(plan) <= ONE_COLUMN_MAX_ROWS else 2,
         power_axis_w=(mid - half, mid + half),
@@ -330,6 +332,12 @@ def note_lines(course, plan, summary, miss, head_unit_files=(), trace=None) -> l
              mean_power_line(plan, trace),
              f"energy above CP left at the line: {plan['energy_end'].iloc[-1] * 100:.0f} % of W′"]
     lines += plan_check_lines(summary, has_headings(course))
+    merged = summary.get("merged_targets")
+    if merged and merged.get("targets_after", 0) < merged.get("targets_before", 0):
+        # What the fewer beeps cost, raced by the simulator against the optimiser's targets.
+        lines.append(f"{merged['targets_before']} targets merged into {merged['targets_after']} within the head "
+                     f"unit's ±{merged['band_fraction'] * 100:.0f} % band: {_saved_s(merged['cost_s'])} s slower "
+                     f"(at most {merged['max_cost_s']:g} s allowed)")
     if head_unit_files:  # the FIT workout and course written beside the plan (ttpace export)
         lines.append("on the head unit: " + ", ".join(Path(f).name for f in head_unit_files))
     if miss:
@@ -385,6 +393,51 @@ NARROW_TABLE_HEADER = ["seg", "km", "grade", "target W", "km/h", "elapsed"]
 TOP_MARK = " ▲"
 
 
+def merged_groups(summary, plan) -> list[tuple[int, int]]:
+    """The plan's targets as (first, last) row of ``plan``: the merged targets the summary records
+    (``merged_targets.merged``, segment numbers from 1), each row alone where it records none or
+    the plan no longer holds one power over each (edited since)."""
+    alone = [(i, i) for i in range(len(plan))]
+    rec = (summary.get("merged_targets") or {}).get("merged")
+    if not isinstance(rec, list) or not rec:
+        return alone
+    try:
+        groups = [(int(a) - 1, int(b) - 1) for a, b in rec]
+    except (TypeError, ValueError):
+        return alone
+    power = plan["power_w"].to_numpy(float)
+    contiguous = groups[0][0] == 0 and groups[-1][1] == len(plan) - 1 and all(
+        a <= b and (k == 0 or a == groups[k - 1][1] + 1) for k, (a, b) in enumerate(groups))
+    if not contiguous or any(np.ptp(power[a:b + 1]) > 0.01 for a, b in groups):
+        return alone
+    return groups
+
+
+def target_rows(plan, groups) -> pd.DataFrame:
+    """``plan`` with a row a target: the rows of each group of ``groups`` joined (from the first's
+    start to the last's end, at the last's split and energy), ``label`` its segments ("5–7")."""
+    rows = []
+    for a, b in groups:
+        part = plan.iloc[a:b + 1]
+        first, last = part.iloc[0], part.iloc[-1]
+        row = {"segment_id": int(first["segment_id"]), "start_m": float(first["start_m"]),
+               "end_m": float(last["end_m"]), "power_w": float(first["power_w"]),
+               "split_time_s": float(last["split_time_s"]), "energy_end": float(last["energy_end"])}
+        if "empty_at_m" in part:
+            empty = part["empty_at_m"].dropna()
+            row["empty_at_m"] = float(empty.iloc[0]) if len(empty) else np.nan
+        if "coasting_m" in part:
+            row["coasting_m"] = float(part["coasting_m"].sum())
+        if "elevation_start_m" in part:
+            row["elevation_start_m"] = float(first["elevation_start_m"])
+        if "elevation_end_m" in part:
+            row["elevation_end_m"] = float(last["elevation_end_m"])
+        row["label"] = f"{int(first['segment_id'])}" if a == b else \
+            f"{int(first['segment_id'])}–{int(last['segment_id'])}"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def table_key(narrow) -> str:
     """The table's columns in words, under the notes."""
     return ("km: where the segment ends; " if narrow else "") + \
@@ -396,13 +449,16 @@ def table_rows(plan, steps, tops, course=None, narrow=False) -> list[list[str]]:
     """The table's rows: segment, kilometres (where it ends only, if ``narrow``), mean grade,
     power to hold (:func:`power_text`), expected speed, elapsed time at the segment's end, with
     :data:`TOP_MARK` at the segments (by position in ``plan``) in ``tops``."""
-    steps_of = {sid: grp for sid, grp in steps.groupby("segment_id")}
     grades = segment_grades(plan, course) if course is not None or "elevation_end_m" in plan \
         else np.full(len(plan), np.nan)
     speeds = segment_speeds_kmh(plan)
-    return [[f"{int(r.segment_id)}", f"{r.end_m / 1000:.1f}" if narrow else f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}",
+    labels = plan["label"] if "label" in plan else plan["segment_id"].astype(int).astype(str)
+    ends = np.r_[plan["segment_id"].to_numpy(int)[1:], np.iinfo(np.int64).max]  # the next target's first segment
+    return [[labels.iloc[i],
+             f"{r.end_m / 1000:.1f}" if narrow else f"{r.start_m / 1000:.1f}–{r.end_m / 1000:.1f}",
              "" if not np.isfinite(grades[i]) else f"{round(grades[i], 1) + 0.0:+.1f} %",
-             power_text(r, steps_of[r.segment_id]), f"{speeds[i]:.1f}",
+             power_text(r, steps[(steps["segment_id"] >= r.segment_id) & (steps["segment_id"] < ends[i])]),
+             f"{speeds[i]:.1f}",
              race_clock(r.split_time_s) + (TOP_MARK if i in tops else "")]
             for i, r in enumerate(plan.itertuples())]
 

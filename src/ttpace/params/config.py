@@ -40,6 +40,7 @@ from ttpace.params.quantities import (
 )
 from ttpace.params.robust_config import RobustConfig
 from ttpace.params.section import _Section
+from ttpace.params.targets_config import TargetsConfig
 from ttpace.params.team_config import TeamConfig
 
 #: A course longer than this is refused: the longest time trials raced are
@@ -194,6 +195,7 @@ class OptimizerConfig(_Section):
         "either way.")
     levels: LevelsConfig = Field(default_factory=LevelsConfig)
     tree: TreeConfig = Field(default_factory=TreeConfig)
+    targets: TargetsConfig = Field(default_factory=TargetsConfig)
 
 
 class BoundConfig(_Section):

@@ -146,13 +146,27 @@ def physics_used(model) -> dict:
 
 def make_plan(model, opt: OptimizerConfig, inputs: dict, bound_seed=None):
     """Optimise a plan; returns (plan table, trace, summary). ``bound_seed(levels)``: the bound's
-    profile as a start for the best optimiser (powers per segment [W], the bound's time [s])."""
+    profile as a start for the best optimiser (powers per segment [W], the bound's time [s]).
+    Neighbouring targets the head unit cannot tell apart are then merged
+    (:func:`ttpace.planning.merge_targets.merge_targets`, ``opt.targets``), what it cost in
+    the summary's ``merged_targets``."""
 
     levels = power_levels(model.cp_w, **opt.levels.model_dump())
     check_reachable(model, levels, "--levels" if opt.levels.power_w is not None else "--high-cp-fraction")
     plan = optimise(model, opt.method, levels, n=opt.tree.n, k=opt.tree.k, seed=opt.seed, laps=opt.laps,
                     bound_seed=None if bound_seed is None else bound_seed(levels))
-    return describe_plan(model, plan, opt, levels, inputs)
+    merged = None
+    if opt.targets.merge and model.n_segments > 1:
+        from ttpace.planning.merge_targets import merge_record, merge_targets
+
+        result = merge_targets(model, plan.power_w, opt.targets.band_fraction, opt.targets.max_cost_s)
+        plan.power_w = result.expanded_w(model.n_segments)
+        plan.finish_time_s = result.merged_s
+        merged = merge_record(result, opt.targets.band_fraction, opt.targets.max_cost_s)
+    table, trace, summary = describe_plan(model, plan, opt, levels, inputs)
+    if merged is not None:
+        summary["merged_targets"] = merged
+    return table, trace, summary
 
 
 def describe_plan(model, plan, opt: OptimizerConfig, levels, inputs: dict):

@@ -1,0 +1,104 @@
+"""Fewer, coarser targets: neighbouring segments merged where the head unit cannot tell their
+targets apart, as long as the merged plan, raced by the same simulator, loses at most a set time.
+
+A head unit shows a target with a band about it (the FIT workout's +-3 %) and beeps when the
+rider leaves it: on a flat course 34 targets between 389 and 397 W beeped for 1 W changes inside
+that band and saved 0.5 s over holding one power. Two neighbouring targets within each other's
+band become one, at their time-weighted mean power (the work of the two kept, at the same
+speed), if racing the whole merged plan again costs no more than ``max_cost_s`` over the
+optimiser's plan. The plan keeps its segments (the studies, the segments file and the laps
+are the optimiser's): the merged segments hold one power each, which the head unit's workout
+joins into one step (:func:`ttpace.outputs.export.merge_equal_steps`) and the page into one row.
+Greedy: each round races every merge still allowed, all at once, and keeps
+the cheapest; a merge that costs too much is not tried again (a later merge only adds to it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class MergedTargets:
+    """Which of the optimiser's segments each merged target covers, and what merging cost."""
+
+    #: (first, last) index into the optimiser's segments of each merged target.
+    groups: list[tuple[int, int]]
+    #: The merged targets [W], one per group.
+    power_w: np.ndarray
+    #: The optimiser's plan's finish and the merged plan's, raced by the same simulator [s].
+    unmerged_s: float
+    merged_s: float
+
+    @property
+    def cost_s(self) -> float:
+        return self.merged_s - self.unmerged_s
+
+    def expanded_w(self, n_segments) -> np.ndarray:
+        """The merged targets on the optimiser's segments [W] (each group's one power repeated)."""
+        out = np.empty(n_segments)
+        for (a, b), p in zip(self.groups, self.power_w):
+            out[a:b + 1] = p
+        return out
+
+
+def within_band(power_a_w, power_b_w, band_fraction) -> np.ndarray:
+    """Two targets [W] a head unit cannot tell apart: they differ by less than the band
+    (``band_fraction`` of their mean), so each lies within the other's."""
+    a, b = np.asarray(power_a_w, float), np.asarray(power_b_w, float)
+    return np.abs(a - b) < band_fraction * 0.5 * (a + b)
+
+
+def _group_power(power_w, seg_time_s, a, b):
+    """The time-weighted mean power of segments a..b [W]: the work they held, over their time."""
+    return float(np.average(power_w[a:b + 1], weights=seg_time_s[a:b + 1]))
+
+
+def merge_targets(model, power_w, band_fraction, max_cost_s) -> MergedTargets:
+    """Merge neighbouring targets of ``power_w`` (one per segment of ``model`` [W]) within
+    ``band_fraction`` of each other while the merged plan, raced by ``model.simulate``, is at
+    most ``max_cost_s`` [s] slower than ``power_w`` raced the same way."""
+    p = np.asarray(power_w, float)
+    base = model.simulate(p[None, :], splits=True)
+    unmerged_s = float(base.finish_time_s[0])
+    seg_time_s = np.diff(np.r_[0.0, base.split_times_s[0]])
+    groups = [(i, i) for i in range(p.size)]
+    targets = p.copy()
+    merged_s = unmerged_s
+    refused: set[tuple[int, int]] = set()
+    if not np.isfinite(unmerged_s) or not np.all(seg_time_s > 0):
+        return MergedTargets(groups, targets, unmerged_s, merged_s)
+    while len(groups) > 1:
+        tries = [k for k in range(len(groups) - 1)
+                 if (groups[k][0], groups[k + 1][1]) not in refused
+                 and within_band(targets[k], targets[k + 1], band_fraction)]
+        if not tries:
+            break
+        strategies = np.empty((len(tries), p.size))
+        for row, k in enumerate(tries):
+            merged_w = _group_power(p, seg_time_s, groups[k][0], groups[k + 1][1])
+            strategies[row] = MergedTargets(groups[:k] + [(groups[k][0], groups[k + 1][1])] + groups[k + 2:],
+                                            np.r_[targets[:k], merged_w, targets[k + 2:]], 0.0, 0.0
+                                            ).expanded_w(p.size)
+        finish_s = model.simulate(strategies).finish_time_s
+        over = finish_s - unmerged_s > max_cost_s
+        refused |= {(groups[k][0], groups[k + 1][1]) for k, bad in zip(tries, over) if bad}
+        if over.all():
+            break
+        best = int(np.argmin(np.where(over, np.inf, finish_s)))
+        k = tries[best]
+        merged = (groups[k][0], groups[k + 1][1])
+        targets = np.r_[targets[:k], _group_power(p, seg_time_s, *merged), targets[k + 2:]]
+        groups = groups[:k] + [merged] + groups[k + 2:]
+        merged_s = float(finish_s[best])
+    return MergedTargets(groups, targets, unmerged_s, merged_s)
+
+
+def merge_record(result: MergedTargets, band_fraction, max_cost_s) -> dict:
+    """What the plan's JSON says of the merge."""
+    return {"targets_before": int(result.groups[-1][1] + 1), "targets_after": len(result.groups),
+            "band_fraction": float(band_fraction), "max_cost_s": float(max_cost_s),
+            "unmerged_finish_time_s": result.unmerged_s, "cost_s": result.cost_s,
+            "merged": [[a + 1, b + 1] for a, b in result.groups]}
