@@ -489,7 +489,8 @@ $defs:
         type: boolean
       band_fraction:
         default: 0.03
-        description: The head unit's band about a target, a fraction of it (the FIT workout's +-3 %).
+        description: The head unit's band about a target, a fraction of it (the FIT workout's 0.03 either
+          side).
         maximum: 0.2
         minimum: 0
         title: Band Fraction

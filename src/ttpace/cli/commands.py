@@ -125,6 +125,7 @@ COMMANDS = [
         *LEVEL_KEYS,
         Setting("--n", "optimizer.tree.n"), Setting("--k", "optimizer.tree.k"),
         Setting("--seed", "optimizer.seed"), Setting("--laps", "optimizer.laps"),
+        Setting("--merge-cost-s", "optimizer.targets.max_cost_s"),
         *ROBUST_KEYS,
     ], extra=[*MODEL_OPTIONS, START]),
 

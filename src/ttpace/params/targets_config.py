@@ -24,7 +24,7 @@ class TargetsConfig(_Section):
                         "band_fraction (one within the other's band), while the merged plan, raced by the "
                         "simulator, is at most max_cost_s slower than the optimiser's.")
     band_fraction: float = Field(HEAD_UNIT_BAND_FRACTION, ge=0, le=0.2, description="The head unit's band about "
-                                 "a target, a fraction of it (the FIT workout's +-3 %).")
+                                 "a target, a fraction of it (the FIT workout's 0.03 either side).")
     max_cost_s: float = Field(1.0, ge=0, le=600, description="Most time the merged plan may lose on the "
                               "optimiser's, raced by the same simulator [s]; the plan's JSON and its page say "
                               "what it cost.")

@@ -9,8 +9,9 @@ speed), if racing the whole merged plan again costs no more than ``max_cost_s`` 
 optimiser's plan. The plan keeps its segments (the studies, the segments file and the laps
 are the optimiser's): the merged segments hold one power each, which the head unit's workout
 joins into one step (:func:`ttpace.outputs.export.merge_equal_steps`) and the page into one row.
-Greedy: each round races every merge still allowed, all at once, and keeps
-the cheapest; a merge that costs too much is not tried again (a later merge only adds to it).
+Greedy: each round races every merge of two neighbours within the band, all
+at once, and keeps the one whose plan is fastest, until each is outside the band or over the
+cost (a merge refused once is tried again: the merges made since change what it costs).
 """
 
 from __future__ import annotations
@@ -67,13 +68,10 @@ def merge_targets(model, power_w, band_fraction, max_cost_s) -> MergedTargets:
     groups = [(i, i) for i in range(p.size)]
     targets = p.copy()
     merged_s = unmerged_s
-    refused: set[tuple[int, int]] = set()
     if not np.isfinite(unmerged_s) or not np.all(seg_time_s > 0):
         return MergedTargets(groups, targets, unmerged_s, merged_s)
     while len(groups) > 1:
-        tries = [k for k in range(len(groups) - 1)
-                 if (groups[k][0], groups[k + 1][1]) not in refused
-                 and within_band(targets[k], targets[k + 1], band_fraction)]
+        tries = [k for k in range(len(groups) - 1) if within_band(targets[k], targets[k + 1], band_fraction)]
         if not tries:
             break
         strategies = np.empty((len(tries), p.size))
@@ -84,7 +82,6 @@ def merge_targets(model, power_w, band_fraction, max_cost_s) -> MergedTargets:
                                             ).expanded_w(p.size)
         finish_s = model.simulate(strategies).finish_time_s
         over = finish_s - unmerged_s > max_cost_s
-        refused |= {(groups[k][0], groups[k + 1][1]) for k, bad in zip(tries, over) if bad}
         if over.all():
             break
         best = int(np.argmin(np.where(over, np.inf, finish_s)))
