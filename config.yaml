@@ -46,6 +46,9 @@ optimizer:
   laps: same
   levels: {count: 10, low_cp_fraction: 0.8, high_cp_fraction: 1.35, power_w: null}
   tree: {n: 1000, k: 10}
+  # Neighbouring targets within the head unit's band (the FIT workout's +-3 percent) merged while
+  # the merged plan, raced by the simulator, loses at most max_cost_s [s] (the plan's JSON says it).
+  targets: {merge: true, band_fraction: 0.03, max_cost_s: 1.0}
 
 # The continuous bound (`ttpace bound`): the least time over every power profile, by direct
 # collocation (CasADi + IPOPT), once per plan (each plan records its gap to it). grid_m:

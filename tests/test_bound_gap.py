@@ -88,7 +88,9 @@ def test_a_large_gap_refines_from_the_bounds_profile(park_and_ganna, park_bound)
     plan = json.loads(out.with_suffix(".json").read_text())
     assert plan["gap_to_bound_pct"] > 0.3
     seeded = plan["settings"]["seeded_from_bound"]
-    assert plan["finish_time_s"] == pytest.approx(min(seeded["before_s"], seeded["refined_s"]), rel=1e-12)
+    # The optimiser's plan, before its targets were merged, is the faster of the two.
+    optimised_s = plan["merged_targets"]["unmerged_finish_time_s"]
+    assert optimised_s == pytest.approx(min(seeded["before_s"], seeded["refined_s"]), rel=1e-12)
     assert seeded["gained_s"] == pytest.approx(max(seeded["before_s"] - seeded["refined_s"], 0.0), abs=1e-12)
     assert seeded["refined_s"] <= seeded["seed_s"]  # refinement never returns a slower plan than its start
 

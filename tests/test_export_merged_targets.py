@@ -60,7 +60,7 @@ def test_a_flat_courses_targets_collapse_to_a_few(flat_plans):
     assert len(merged) == len(unmerged)  # the plan keeps its segments, one power over each group
     assert runs(merged["power_w"]) <= 3
     rec = summary["merged_targets"]
-    assert rec["targets_before"] == len(unmerged) and rec["targets_after"] == runs(merged["power_w"])
+    assert rec["targets_before"] == runs(unmerged["power_w"]) and rec["targets_after"] == runs(merged["power_w"])
     # The groups cover the segments in order, each at one power in the CSV.
     groups = rec["merged"]
     assert groups[0][0] == 1 and groups[-1][1] == len(merged)

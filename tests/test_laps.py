@@ -327,7 +327,8 @@ def test_tokyo_laps_within_one_percent(shared_data):
     starts = lap_starts_m(course)
     laps = {}
     for mode in ("same", "free"):
-        _, trace, summary = make_plan(model, OptimizerConfig(laps=mode), {})
+        # The optimiser's laps, before its targets are merged (what this test is of).
+        _, trace, summary = make_plan(model, OptimizerConfig(laps=mode, targets={"merge": False}), {})
         laps[mode] = (lap_table(trace, starts), summary)
     table, summary = laps["same"]
     assert len(table) == 2
@@ -373,5 +374,7 @@ def test_cli_a_two_lap_gpx_gets_the_same_targets_and_free_on_asking(tmp_path, ca
     assert summary["settings"]["laps"]["count"] == 2 and summary["settings"]["laps"]["groups"] == n
     free_power, free_summary = plans["free"]
     assert free_summary["settings"]["laps"] == {"count": 2, "targets": "free"}
-    assert summary["settings"]["laps"]["free_finish_time_s"] == pytest.approx(free_summary["finish_time_s"], abs=1e-6)
-    assert free_summary["finish_time_s"] <= summary["finish_time_s"]
+    # The optimiser's finishes, before the targets were merged (lap by lap alike: the powers above).
+    same_s, free_s = (s["merged_targets"]["unmerged_finish_time_s"] for s in (summary, free_summary))
+    assert summary["settings"]["laps"]["free_finish_time_s"] == pytest.approx(free_s, abs=1e-6)
+    assert free_s <= same_s

@@ -488,17 +488,20 @@ def test_one_long_text_shrinks_alone_below_a_readable_column(caplog):
     renderer = fig.canvas.get_renderer()
     (left, right) = [t for ax in fig.axes for t in ax.tables]
     long_text = "1234, 1000 last 400 m, tuck 500 m"
-    column = {r: cell.get_text() for (r, c), cell in right.get_celld().items() if c == 2}
+    column = {r: cell.get_text() for (r, c), cell in right.get_celld().items() if c == 3}
     (row,) = [r for r, text in column.items() if text.get_text() == long_text]
     others = {round(text.get_fontsize(), 6) for r, text in column.items() if r not in (0, row)}
-    left_sizes = {round(cell.get_text().get_fontsize(), 6) for (r, c), cell in left.get_celld().items() if c == 2 and r}
-    assert len(others) == 1 and others == left_sizes and others.pop() > TABLE_FONT_MIN_PT
+    left_sizes = {round(cell.get_text().get_fontsize(), 6) for (r, c), cell in left.get_celld().items() if c == 3 and r}
+    # 32 rows a column: the long page's rows hold 8 pt (under the 9 pt floor, which is warned of).
+    assert len(others) == 1 and others == left_sizes and others.pop() >= 8.0
     assert column[row].get_fontsize() < TABLE_FONT_MIN_PT
-    box, text = right[row, 2].get_window_extent(renderer), column[row].get_window_extent(renderer)
+    box, text = right[row, 3].get_window_extent(renderer), column[row].get_window_extent(renderer)
     assert box.x0 <= text.x0 and text.x1 <= box.x1
-    assert "1 of the table's texts shrank below 6 pt" in caplog.text and "too small to read" in caplog.text
+    assert f"1 of the table's texts shrank below {TABLE_FONT_MIN_PT:.0f} pt" in caplog.text
+    assert "too small to read" in caplog.text
     assert f"the smallest segment 50's {long_text!r} at {column[row].get_fontsize():.1f} pt" in caplog.text
-    assert "segments make the table's rows" not in caplog.text  # the rows themselves are readable
+    # The rows themselves are under 9 pt at 32 a column: said too, in its own warning.
+    assert f"64 segments make the table's rows {left_sizes.pop():.1f} pt" in caplog.text
     plt.close(fig)
 
 

@@ -76,7 +76,7 @@ def draw_race_plan(sheet: RacePlanSheet):
     rows_in = (sheet.rows_a_column + 1) * 12.0 / TABLE_FONT_OF_ROW / 72
     table_share = min(0.44, max(0.2, rows_in / usable_in))
     # A long table (30 rows a column) takes from the map and the profile, down to 8 pt rows.
-    heights = [0.38, 0.17, table_share] if not sheet.long_table else [0.3, 0.15, 0.62]
+    heights = [0.38, 0.17, table_share] if not sheet.long_table else [0.27, 0.14, 0.66]
     gs = fig.add_gridspec(3, 2, height_ratios=heights,
                           width_ratios=[1.0, 1.0], hspace=0.28, wspace=0.12,
                           top=top, bottom=PAGE_BOTTOM,
@@ -220,8 +220,9 @@ def _draw_table(fig, table_spec, sheet: RacePlanSheet):
     if size < TABLE_FONT_MIN_PT:
         log.warning("race-plan: %d segments make the table's rows %.1f pt, too small to read on the bike: plan "
                     "with fewer, longer segments (course.min_segment_length_m)", len(rows), size)
-    elif small:
-        # The rows are readable, but texts too long for their column shrank below them.
+    # Texts too long for their column shrank below the rows (and below the least readable type).
+    small = [s for s in small if s[0] < min(size, TABLE_FONT_MIN_PT) - 0.05]
+    if small:
         pt, text, segment = min(small)
         log.warning("race-plan: %d of the table's texts shrank below %.0f pt to fit their columns (too small to "
                     "read on the bike), the smallest segment %s's %r at %.1f pt: plan with fewer, longer segments "

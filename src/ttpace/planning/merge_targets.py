@@ -57,14 +57,20 @@ def _group_power(power_w, seg_time_s, a, b):
     return float(np.average(power_w[a:b + 1], weights=seg_time_s[a:b + 1]))
 
 
-def merge_targets(model, power_w, band_fraction, max_cost_s) -> MergedTargets:
+def merge_targets(model, power_w, band_fraction, max_cost_s, group_of=None) -> MergedTargets:
     """Merge neighbouring targets of ``power_w`` (one per segment of ``model`` [W]) within
     ``band_fraction`` of each other while the merged plan, raced by ``model.simulate``, is at
-    most ``max_cost_s`` [s] slower than ``power_w`` raced the same way."""
+    most ``max_cost_s`` [s] slower than ``power_w`` raced the same way.
+
+    ``group_of``: for a model whose strategies are one power per group of the race's segments
+    (:class:`ttpace.planning.optimize.SameEveryLap`, whose splits are the segments'), each
+    segment's group, so that a target's time is its group's over every lap."""
     p = np.asarray(power_w, float)
     base = model.simulate(p[None, :], splits=True)
     unmerged_s = float(base.finish_time_s[0])
     seg_time_s = np.diff(np.r_[0.0, base.split_times_s[0]])
+    if group_of is not None:
+        seg_time_s = np.bincount(group_of, seg_time_s, minlength=p.size)
     groups = [(i, i) for i in range(p.size)]
     targets = p.copy()
     merged_s = unmerged_s
@@ -93,9 +99,36 @@ def merge_targets(model, power_w, band_fraction, max_cost_s) -> MergedTargets:
     return MergedTargets(groups, targets, unmerged_s, merged_s)
 
 
-def merge_record(result: MergedTargets, band_fraction, max_cost_s) -> dict:
-    """What the plan's JSON says of the merge."""
-    return {"targets_before": int(result.groups[-1][1] + 1), "targets_after": len(result.groups),
-            "band_fraction": float(band_fraction), "max_cost_s": float(max_cost_s),
-            "unmerged_finish_time_s": result.unmerged_s, "cost_s": result.cost_s,
-            "merged": [[a + 1, b + 1] for a, b in result.groups]}
+def segment_runs(power_w) -> list[tuple[int, int]]:
+    """(first, last) index of each run of one power along a plan: the targets a rider sees."""
+    p = np.asarray(power_w, float)
+    cuts = np.flatnonzero(np.diff(p) != 0) + 1
+    starts = np.r_[0, cuts]
+    ends = np.r_[cuts - 1, p.size - 1]
+    return [(int(a), int(b)) for a, b in zip(starts, ends)]
+
+
+def merge_plan_targets(model, plan, targets) -> tuple[np.ndarray, float, dict]:
+    """The merged targets of ``plan`` (an :class:`ttpace.planning.optimize.Plan` on ``model``)
+    under ``targets`` (``optimizer.targets``): (power per segment [W], the merged plan's finish
+    [s], the record for the plan's JSON). A plan of the same targets every lap is merged lap by
+    lap alike (its groups of repeated segments), so that it stays the same every lap."""
+    from ttpace.inputs.laps import lap_segment_groups, lap_starts_m
+    from ttpace.planning.optimize import SameEveryLap
+
+    laps = (plan.settings or {}).get("laps") or {}
+    if laps.get("targets") == "same":
+        tie = lap_segment_groups(model.course, model.segments, lap_starts_m(model.course))
+        tied = SameEveryLap(model, tie)
+        result = merge_targets(tied, tied.project(plan.power_w), targets.band_fraction, targets.max_cost_s, tie)
+        power_w = tied.expand(result.expanded_w(tied.n_segments))
+    else:
+        result = merge_targets(model, plan.power_w, targets.band_fraction, targets.max_cost_s)
+        power_w = result.expanded_w(model.n_segments)
+    before = segment_runs(plan.power_w)
+    after = segment_runs(power_w)
+    record = {"targets_before": len(before), "targets_after": len(after),
+              "band_fraction": float(targets.band_fraction), "max_cost_s": float(targets.max_cost_s),
+              "unmerged_finish_time_s": result.unmerged_s, "cost_s": result.cost_s,
+              "merged": [[a + 1, b + 1] for a, b in after]}
+    return power_w, result.merged_s, record

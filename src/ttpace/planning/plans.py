@@ -157,12 +157,9 @@ def make_plan(model, opt: OptimizerConfig, inputs: dict, bound_seed=None):
                     bound_seed=None if bound_seed is None else bound_seed(levels))
     merged = None
     if opt.targets.merge and model.n_segments > 1:
-        from ttpace.planning.merge_targets import merge_record, merge_targets
+        from ttpace.planning.merge_targets import merge_plan_targets
 
-        result = merge_targets(model, plan.power_w, opt.targets.band_fraction, opt.targets.max_cost_s)
-        plan.power_w = result.expanded_w(model.n_segments)
-        plan.finish_time_s = result.merged_s
-        merged = merge_record(result, opt.targets.band_fraction, opt.targets.max_cost_s)
+        plan.power_w, plan.finish_time_s, merged = merge_plan_targets(model, plan, opt.targets)
     table, trace, summary = describe_plan(model, plan, opt, levels, inputs)
     if merged is not None:
         summary["merged_targets"] = merged
