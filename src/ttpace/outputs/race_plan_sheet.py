@@ -423,11 +423,12 @@ def target_rows(plan, groups) -> pd.DataFrame:
         row = {"segment_id": int(first["segment_id"]), "start_m": float(first["start_m"]),
                "end_m": float(last["end_m"]), "power_w": float(first["power_w"]),
                "split_time_s": float(last["split_time_s"]), "energy_end": float(last["energy_end"])}
+        # read_plan keeps the optional columns as written (text where a cell is empty): numbers here.
         if "empty_at_m" in part:
-            empty = part["empty_at_m"].dropna()
+            empty = pd.to_numeric(part["empty_at_m"], errors="coerce").dropna()
             row["empty_at_m"] = float(empty.iloc[0]) if len(empty) else np.nan
         if "coasting_m" in part:
-            row["coasting_m"] = float(part["coasting_m"].sum())
+            row["coasting_m"] = float(pd.to_numeric(part["coasting_m"], errors="coerce").fillna(0.0).sum())
         if "elevation_start_m" in part:
             row["elevation_start_m"] = float(first["elevation_start_m"])
         if "elevation_end_m" in part:
