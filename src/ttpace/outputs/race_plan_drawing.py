@@ -68,13 +68,13 @@ def draw_race_plan(sheet: RacePlanSheet):
     fig = plt.figure(figsize=A4_PORTRAIT_IN, dpi=PAGE_DPI)  # texts are fitted at the dpi they are saved at
     # Below the title's lines (13 pt, a fiftieth of the page each) and the map's own title: a
     # fourth line (the missed-target range) ran into the map's.
-    # The table takes what its rows need at 12 pt, at most what is left under the map and the
-    # profile (its type then shrinks, not below 9 pt for 20 rows a column): a short plan's page
-    # had a quarter of it empty under the table.
+    # The table takes what its rows need at their tallest (TABLE_ROW_MAX_IN), at most what is
+    # left under the map and the profile (its type then shrinks, not below 9 pt for 20 rows a
+    # column): a short plan's page had a quarter of it empty under the table.
     top = PAGE_TOP - TITLE_LINE_FRACTION * sheet.title_lines - 0.02
     usable_in = (top - PAGE_BOTTOM) * A4_PORTRAIT_IN[1]
-    rows_in = (sheet.rows_a_column + 1) * 12.0 / TABLE_FONT_OF_ROW / 72
-    table_share = min(0.44, max(0.2, rows_in / usable_in))
+    rows_in = (sheet.rows_a_column + 1) * TABLE_ROW_MAX_IN
+    table_share = min(0.44, max(0.1, rows_in / usable_in))  # a short table leaves the map more room
     # A long table (30 rows a column) takes from the map and the profile, down to 8 pt rows.
     heights = [0.38, 0.17, table_share] if not sheet.long_table else [0.27, 0.14, 0.66]
     gs = fig.add_gridspec(3, 2, height_ratios=heights,
