@@ -188,3 +188,22 @@ def test_help_imports_no_stage_module():
     heavy = {"numba", "pandas", "matplotlib", "scipy", "pyarrow", "lmfit", "ttpace.model.race_model",
              "ttpace.planning.plans", "ttpace.analysis.studies", "ttpace.outputs.plots"}
     assert not heavy & loaded
+
+
+def test_every_commands_help_is_printed(capsys):
+    """`ttpace optimize --help` failed ("%o format: an integer is required, not dict"): a config
+    key's description with a percent sign in it went to argparse as a format. Every command's
+    and step's help prints, the percent sign as written."""
+    def commands(parser, prefix=()):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield (*prefix, name)
+                    yield from commands(sub, (*prefix, name))
+
+    for argv in commands(build_parser()):
+        assert main([*argv, "--help"]) == 0, argv  # main returns argparse's exit code
+        capsys.readouterr()
+    assert main(["optimize", "--help"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "the time beaten in 90 % of the scenarios" in out  # robust.objective's, as written

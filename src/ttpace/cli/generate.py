@@ -87,8 +87,23 @@ class Command:
 # ------------------------------------------------------------------ parsing
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """A help is printed as written unless it asks for argparse's ``%(default)s`` and kin: a
+    config key's description with a percent sign ("90 % of the races", robust.objective's)
+    went to argparse as a format and every ``ttpace optimize --help`` failed with "%o format:
+    an integer is required"."""
+
+    def _expand_help(self, action):
+        text = self._get_help_string(action)
+        return super()._expand_help(action) if "%(" in text else text
+
+
 class Parser(argparse.ArgumentParser):
     """Usage mistakes are one line and exit status 2, like every other bad input."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
 
     #: Names of the pipeline's steps: ``ttpace study`` (a command before they moved under
     #: ``ttpace step``) is told where the step is.
