@@ -199,3 +199,36 @@ def test_a_larger_allowance_merges_more():
     counts = [len(merge_targets(model, power, BAND, c).groups) for c in (0.0, 0.3, 1.0, 3.0, 100.0)]
     assert counts[0] == 12 and counts[-1] == 1
     assert all(a >= b for a, b in zip(counts, counts[1:])) and len(set(counts)) >= 4, counts
+
+
+def test_a_page_of_a_hand_edited_merge_record_gives_a_row_a_segment():
+    """The page joins rows only where the record's groups cover the plan in order and each holds
+    one power: a record in text, groups out of order, or a group whose powers were edited apart
+    give a row a segment, and the cost line only from numbers."""
+    from test_simulate import make_course
+
+    from ttpace.outputs.race_plan_sheet import race_plan_sheet
+
+    course = make_course(3000.0, lambda d: 0 * d)
+    plan = pd.DataFrame({"segment_id": [1, 2, 3], "start_m": [0.0, 1000.0, 2000.0], "end_m": [1000.0, 2000.0, 3000.0],
+                         "power_w": [400.0, 400.0, 300.0], "split_time_s": [100.0, 200.0, 300.0],
+                         "energy_end": [0.5, 0.3, 0.0], "empty_at_m": np.nan})
+    good = {"targets_before": 3, "targets_after": 2, "band_fraction": 0.03, "max_cost_s": 1.0, "cost_s": 0.25,
+            "unmerged_finish_time_s": 299.75, "merged": [[1, 2], [3, 3]]}
+
+    def sheet(record):
+        return race_plan_sheet(course, plan, {"finish_time_s": 300.0, "merged_targets": record}, None, "A", "c",
+                               "calm", {})
+
+    joined = sheet(good)
+    assert [row[0] for row in joined.rows] == ["1–2", "3"]
+    assert joined.rows[0][1] == "0.0–2.0" and joined.rows[0][4] == f"{2000 / 200 * 3.6:.1f}"
+    assert "3 targets merged into 2 within the head unit's ±3 % band: 0.2 s slower (at most 1 s allowed)" \
+        in joined.notes
+    for bad in ({**good, "merged": "1-2"}, {**good, "merged": [[2, 3], [1, 1]]}, {**good, "merged": [[1, 3]]},
+                {**good, "cost_s": "0.25"}):
+        page = sheet(bad)
+        if bad["merged"] == good["merged"]:  # the groups hold: only the line needs numbers
+            assert len(page.rows) == 2 and not any("merged into" in n for n in page.notes)
+        else:
+            assert [row[0] for row in page.rows] == ["1", "2", "3"]

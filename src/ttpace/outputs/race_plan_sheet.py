@@ -333,7 +333,10 @@ def note_lines(course, plan, summary, miss, head_unit_files=(), trace=None) -> l
              f"energy above CP left at the line: {plan['energy_end'].iloc[-1] * 100:.0f} % of W′"]
     lines += plan_check_lines(summary, has_headings(course))
     merged = summary.get("merged_targets")
-    if merged and merged.get("targets_after", 0) < merged.get("targets_before", 0):
+    numbers = isinstance(merged, dict) and all(
+        isinstance(merged.get(k), (int, float)) and not isinstance(merged.get(k), bool) and np.isfinite(merged[k])
+        for k in ("targets_before", "targets_after", "band_fraction", "cost_s", "max_cost_s"))
+    if numbers and merged["targets_after"] < merged["targets_before"]:  # a hand-edited record: no line
         # What the fewer beeps cost, raced by the simulator against the optimiser's targets.
         lines.append(f"{merged['targets_before']} targets merged into {merged['targets_after']} within the head "
                      f"unit's ±{merged['band_fraction'] * 100:.0f} % band: {_saved_s(merged['cost_s'])} s slower "
