@@ -213,3 +213,14 @@ def test_doubled_back_road_is_found_and_a_straight_one_is_not():
     theta = np.linspace(0.0, 2 * np.pi, 400, endpoint=False)
     radius_m = 4000.0 / (2 * np.pi)
     assert doubled_back_box(radius_m * np.cos(theta), radius_m * np.sin(theta), theta * radius_m) is None
+
+
+def test_a_profile_course_names_no_wind_it_cannot_draw():
+    """An elevation profile has no map: the title does not name the wind (nor draws an arrow)."""
+    from test_simulate import make_course
+
+    course = make_course(6000.0, lambda d: 0 * d)
+    fig = page(course, built_plan(course), {"wind_speed_mps": 6.0, "wind_from_deg": 180.0})
+    assert "wind" not in fig._suptitle.get_text() and "calm" in fig._suptitle.get_text()
+    assert not any(t.get_text().startswith("wind") for ax in fig.axes for t in ax.texts)
+    plt.close(fig)

@@ -21,6 +21,8 @@ from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 from matplotlib.transforms import Bbox
 
+from ttpace.outputs.race_plan_sheet import has_map
+
 #: Least half-span of the map's colour scale, a fraction of the mean target [-]: ±5 %, about
 #: the +-3 % band a head unit holds a target in and a little more, so that two targets a watt
 #: apart share nearly one colour and a 10 % surge stands out.
@@ -74,7 +76,7 @@ def _track_lines(ax, e_km, n_km, power, norm, lw):
 def draw_map(fig, ax, sheet):
     """The map of ``sheet`` (a :class:`ttpace.outputs.race_plan_sheet.RacePlanSheet`) in ``ax``."""
     course, plan = sheet.course, sheet.plan
-    if not np.isfinite(course["east_m"]).all():
+    if not has_map(course):
         ax.axis("off")
         ax.text(0.5, 0.5, "profile only:\nno map", ha="center", va="center", fontsize=10)
         return

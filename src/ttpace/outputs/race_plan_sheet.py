@@ -189,6 +189,11 @@ class RacePlanSheet:
         return self.rows_a_column > LONG_TABLE_ROWS
 
 
+def has_map(course) -> bool:
+    """Whether the page draws the course from above (a track's positions; a profile has none)."""
+    return "east_m" in course and bool(np.isfinite(course["east_m"]).all())
+
+
 def race_plan_sheet(course, plan, summary, study, rider_name, course_name, weather_name, weather_spec,
                     head_unit_files=(), trace=None) -> RacePlanSheet:
     """The content of one page a directeur sportif can tape to the top tube.
@@ -211,7 +216,10 @@ def race_plan_sheet(course, plan, summary, study, rider_name, course_name, weath
     mid, half = 0.5 * (lo + hi), max(0.5 * (hi - lo) * 1.15 + 6.0, POWER_AXIS_MIN_HALF_SPAN * plan["power_w"].mean())
     return RacePlanSheet(
         course=course, plan=plan,
-        title=title_text(summary["finish_time_s"], miss, rider_name, course_name, weather_name, weather_spec)
+        # The title names a wind only where the map draws it: an elevation profile has no map
+        # (nor headings for a wind to act along).
+        title=title_text(summary["finish_time_s"], miss, rider_name, course_name, weather_name,
+                         weather_spec if has_map(course) else {"rain": weather_spec.get("rain", False)})
         + robust_title(summary.get("robust")),
         notes=note_lines(course, segments, summary, miss, head_unit_files, trace)
         + robust_lines(summary.get("robust"), segments) + [table_key(len(plan) > ONE_COLUMN_MAX_ROWS)],
