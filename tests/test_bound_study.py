@@ -74,8 +74,11 @@ def test_the_study_is_monotone_where_the_problems_nest_and_never_beats_the_bound
             SAME_RACE_S, seg
     # The pipeline's own plan is the study's row on the course's segments.
     own = df[(df["optimiser"] == "dp+refine") & (df["segmentation"] == "course")]["finish_time_s"].item()
-    plan_s = json.loads((d / "study-plan.json").read_text())["finish_time_s"]
-    assert own == pytest.approx(plan_s, abs=0.05)  # the plan was made at 10 levels, the study's refine at 9
+    plan = json.loads((d / "study-plan.json").read_text())
+    plan_s = (plan.get("merged_targets") or {}).get("unmerged_finish_time_s", plan["finish_time_s"])
+    # The same optimiser before the plan's targets were merged: it started from the DP at 10
+    # levels, the study's at 9; 0.05 s is what the refinement leaves between the two starts.
+    assert own == pytest.approx(plan_s, abs=0.05)
     for stem in ("gap", "profile"):
         assert (d / f"{stem}.png").stat().st_size > 10_000
 

@@ -55,6 +55,9 @@ def gap_by_segments_and_levels(course_path, rider_path, card_path, segments_path
     ``optimiser``: ``dp`` (the discrete optimum at ``levels`` levels) or ``dp+refine`` (any
     power per segment; ``levels`` the configured count it started from). ``segmentation``: the
     course's own segments (``course``, from ``segments_path``) or ``equal N``."""
+    # The optimiser's plans as it makes them: merging targets the head unit cannot tell apart
+    # (optimizer.targets) is for the rider, and would blur the segments' count.
+    opt = opt.model_copy(update={"targets": opt.targets.model_copy(update={"merge": False})})
     course, _ = read_course(course_path)
     own = race_model(course_path, rider_path, card_path, segments_path, params)
     models = [("course", own)] + [(f"equal {int(n)}", own.with_segments(equal_segments(course, n)))
