@@ -151,6 +151,12 @@ def test_times_in_words_round_before_they_split():
     summary["time_lost_in_corners_s"] = 0.0
     assert plan_check_lines(summary)[-1] == "corners cost 0 s (braking in and out)"
     assert plan_check_lines(summary, has_map=False)[-1] == "corners not raced (an elevation profile has no map)"
+    # A plan the curve model's own tank does not hold (tests/test_feasibility.py) says so and where;
+    # one that holds says nothing of it.
+    dry = "the fitted curve's own energy model runs dry at km 7.2: efforts too close together (check the plan " \
+          "before riding it)"
+    assert dry in plan_check_lines({**summary, "curve_energy": {"holds": False, "empty_at_m": 7200.0}})
+    assert not any("runs dry" in line for line in plan_check_lines({**summary, "curve_energy": {"holds": True}}))
     # A rule the rider could not last with (no time: null in the JSON) leaves its line out.
     summary["saved_vs_gradient_rule_s"] = None
     assert not any(line.startswith("saves") for line in plan_check_lines(summary))

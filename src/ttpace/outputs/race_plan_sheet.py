@@ -96,6 +96,12 @@ def plan_check_lines(summary, has_map=True) -> list[str]:
         lines.append(f"hardest effort: {d}" + (f" at {h['plan_w']:.0f} W" if h.get("plan_w") is not None else "")
                      + f", {h['ratio'] * 100:.0f} % of your fitted power curve for {d}"
                      + ("" if summary.get("within_curve", True) else " (beyond the curve!)"))
+    tank = summary.get("curve_energy")
+    if tank and not tank.get("holds", True):  # within the curve is necessary, not sufficient
+        where = tank.get("empty_at_m")
+        lines.append("the fitted curve's own energy model runs dry"
+                     + (f" at km {where / 1000:.1f}" if where is not None else "")
+                     + ": efforts too close together (check the plan before riding it)")
     rec = summary.get("against_record")
     if rec:  # the curve is a fit: the rider's own bests say where it is more than the model's word
         d = minutes_seconds(rec["duration_s"])
