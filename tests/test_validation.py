@@ -799,7 +799,7 @@ def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
     empties the rider exactly at the line, L / v(P) = T(P), with v the cubic's steady speed and T
     the curve's time to exhaustion (the curve model drains 1/T(P) a second at powers held up to
     an hour). The rider starts at v(P), so the race is at one speed. 1e-3: the simulator's time
-    error (2e-4) and the search's 2^-15 of its bracket in power, far below a watt's effect."""
+    error (2e-4) and the search's 2^-12 of its bracket in power, far below a watt's effect."""
     from ttpace.model.fatigue import curve_time_to_exhaustion_s
 
     p_star = sopt.brentq(lambda p: LENGTH_M / _steady_speed_at(p) - float(curve_time_to_exhaustion_s(
@@ -809,9 +809,9 @@ def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
     segments = pd.DataFrame({"segment_id": [1], "start_m": [0.0], "end_m": [LENGTH_M]})
     setup = MC.RaceSetup("synthetic", None, flat_course(), segments, card, None, RIDER, params)
     _, inputs = closed_form_setup(0.0)
-    times, _, multiples = MC.race_draws(setup, pd.DataFrame([MC.nominal_values(inputs)]), np.array([POWER_W]),
-                                        RIDER["cp_w"])
-    assert multiples[0] * POWER_W == pytest.approx(p_star, rel=1e-3)
+    plan_w = np.array([RIDER["cp_w"]])  # the lasting multiple lies in its bracket, 0.7 to 1.4
+    times, _, multiples = MC.race_draws(setup, pd.DataFrame([MC.nominal_values(inputs)]), plan_w, RIDER["cp_w"])
+    assert multiples[0] * plan_w[0] == pytest.approx(p_star, rel=1e-3)
     assert times[0] == pytest.approx(LENGTH_M / _steady_speed_at(p_star), rel=1e-3)
 
 
@@ -819,7 +819,7 @@ def test_a_draw_with_less_w_prime_rides_below_the_cp_scaled_plan_and_is_faster()
     """The issue's case: a draw of the same CP and less W' (a low 4-min point). Scaled by CP it
     rides the nominal plan as it is, runs dry before the line and crawls home at the exhausted
     power; the lasting multiple is below 1, never empties, and is faster. Just above it the
-    rider empties (the search's bracket is 2^-15 of about 2: 1e-3 is well past it)."""
+    rider empties (the search's step is 2^-12 of its bracket of 0.7: 1e-3 is well past it)."""
     from ttpace.model.race_model import RaceModel
     from ttpace.planning.pacing_rules import even_pacing
 
@@ -830,11 +830,12 @@ def test_a_draw_with_less_w_prime_rides_below_the_cp_scaled_plan_and_is_faster()
     even_w, _ = even_pacing(nominal)
     weak = RaceModel(flat_course(), segments, {**RIDER, "w_prime_j": 0.6 * RIDER["w_prime_j"]}, params, card)
     plan = np.array([even_w])
-    m = MC.lasting_multiple(weak, plan)
+    m, time_s = MC.lasting_multiple(weak, plan)
     as_is = weak.simulate(plan[None, :])
     lasting = weak.simulate(m * plan[None, :])
+    assert time_s == lasting.finish_time_s[0]  # the search's own race of the multiple it returns
     assert as_is.min_energy[0] == 0.0 and m < 1.0
     assert lasting.min_energy[0] > 0.0 and lasting.finish_time_s[0] < as_is.finish_time_s[0]
     assert weak.simulate((m + 1e-3) * plan[None, :]).min_energy[0] == 0.0
     # The nominal rider on his own even pacing: the multiple is 1 to the search's precision.
-    assert MC.lasting_multiple(nominal, plan) == pytest.approx(1.0, abs=1e-4)
+    assert MC.lasting_multiple(nominal, plan)[0] == pytest.approx(1.0, abs=2e-4)

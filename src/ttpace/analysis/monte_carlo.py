@@ -11,8 +11,9 @@ stronger), which measures our plan's mismatch, not the race.
   pacing does): the plan's shape ridden to the sample's own tank, as a rider paces by feel.
 - ``cp-scaled``: the sample rider's CP over the nominal CP. A draw that changes the mix of
   CP and W' then rides at the wrong effort: with a low 4-min point the tank runs dry early
-  (Ganna, Tokyo: 3,388.1 s where the lasting multiple gives 3,374.0 s), with a low A it
-  finishes with a sixth of it unspent.
+  (Ganna, Tokyo: 3,388.1 s, where scaled by the curve's power at the race's duration the
+  plan took 3,374.0 s and re-optimised 3,362.7 s), with a low A it finishes with a sixth of
+  it unspent.
 
 Re-optimising every sample would answer "how fast could the sample rider be at best"; near
 the optimum the finishing time is flat in the plan (first-order optimality), so the plan
@@ -230,24 +231,34 @@ def draw(inputs: list[Uncertain], n: int, rng: np.random.Generator) -> pd.DataFr
 
 #: How a draw rides the nominal plan (module docstring; validation.ride).
 RIDES = ("highest-lasting", "cp-scaled")
-#: The lasting multiple's search: 2^-15 of its bracket (about 5e-5 of the power, 2e-5 of the
-#: time, 0.06 s of an hour) in three rounds of 31 races, one simulator call each.
-_LASTING_HALVINGS, _LASTING_PER_ROUND = 15, 31
+#: The lasting multiple's bracket [-] (a draw's rider 30 % weaker or 40 % stronger than the
+#: nominal is far outside any prior) and its search: two rounds of 63 races, one simulator call
+#: each, narrow it 4,096-fold, to 1.7e-4 of the power (6e-5 of the time, 0.2 s of an hour).
+LASTING_BRACKET = (0.7, 1.4)
+_LASTING_HALVINGS, _LASTING_PER_ROUND = 12, 63
 
 
-def lasting_multiple(model: RaceModel, plan_w) -> float:
-    """The highest multiple [-] of the plan's targets with which the model's rider lasts to the
-    line (never empty before it, and finishing), between 0.5 (taken to last) and Pmax over the
-    highest target: the search of even pacing
-    (:func:`ttpace.planning.pacing_rules.highest_lasting_w`) on the plan's shape."""
+def lasting_multiple(model: RaceModel, plan_w) -> tuple[float, float]:
+    """(the highest multiple [-] of the plan's targets with which the model's rider lasts to the
+    line, never empty before it, within :data:`LASTING_BRACKET` (its low end taken to last; the
+    high end no more than Pmax over the highest target), and that race's finishing time [s]):
+    the search of even pacing (:func:`ttpace.planning.pacing_rules.highest_lasting_w`) on the
+    plan's shape. The time is the search's own race of that multiple, where it raced it."""
     plan = np.asarray(plan_w, float)
+    raced = {}
 
     def lasts(m):
         res = model.simulate(np.asarray(m, float)[:, None] * plan[None, :])
+        raced.update(zip(np.asarray(m, float).tolist(), res.finish_time_s.tolist()))
         return (res.min_energy > 0.0) & np.isfinite(res.finish_time_s)
 
-    high = max(float(model.rider["pmax_w"]) / float(plan.max()), 0.5)
-    return highest_lasting_w(lasts, 0.5, high, halvings=_LASTING_HALVINGS, per_round=_LASTING_PER_ROUND)
+    low, high = LASTING_BRACKET
+    high = max(min(high, float(model.rider["pmax_w"]) / float(plan.max())), low)
+    m = highest_lasting_w(lasts, low, high, halvings=_LASTING_HALVINGS, per_round=_LASTING_PER_ROUND)
+    time_s = raced.get(m)
+    if time_s is None:  # the bracket's low end, never raced by the search
+        time_s = float(model.simulate(m * plan[None, :]).finish_time_s[0])
+    return m, time_s
 
 
 def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride="highest-lasting"):
@@ -262,8 +273,11 @@ def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride
         except InputError:  # a draw whose curve cannot be fitted (Pmax <= CP): counted, not raced
             continue
         cps[i] = rider["cp_w"]
-        multiples[i] = rider["cp_w"] / cp_nominal_w if ride == "cp-scaled" else lasting_multiple(model, plan_w)
-        times[i] = model.simulate((np.asarray(plan_w) * multiples[i])[None, :]).finish_time_s[0]
+        if ride == "cp-scaled":
+            multiples[i] = rider["cp_w"] / cp_nominal_w
+            times[i] = model.simulate((np.asarray(plan_w) * multiples[i])[None, :]).finish_time_s[0]
+        else:
+            multiples[i], times[i] = lasting_multiple(model, plan_w)
     return times, cps, multiples
 
 
