@@ -795,11 +795,11 @@ def _steady_speed_at(power_w, cda_m2=CDA_M2):
 
 
 def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
-    """highest-lasting: on a flat straight road a one-target plan is ridden at the power that
-    empties the rider exactly at the line, L / v(P) = T(P), with v the cubic's steady speed and T
+    """fastest-multiple: on a flat straight road a one-target plan is ridden at the power that
+    empties the rider exactly at the line (harder, he empties and crawls home), L / v(P) = T(P), with v the cubic's steady speed and T
     the curve's time to exhaustion (the curve model drains 1/T(P) a second at powers held up to
     an hour). The rider starts at v(P), so the race is at one speed. 1e-3: the simulator's time
-    error (2e-4) and the search's 2^-12 of its bracket in power, far below a watt's effect."""
+    error (2e-4) and the search's last step (1e-5 of the power), far below a watt's effect."""
     from ttpace.model.fatigue import curve_time_to_exhaustion_s
 
     p_star = sopt.brentq(lambda p: LENGTH_M / _steady_speed_at(p) - float(curve_time_to_exhaustion_s(
@@ -818,8 +818,9 @@ def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
 def test_a_draw_with_less_w_prime_rides_below_the_cp_scaled_plan_and_is_faster():
     """The issue's case: a draw of the same CP and less W' (a low 4-min point). Scaled by CP it
     rides the nominal plan as it is, runs dry before the line and crawls home at the exhausted
-    power; the lasting multiple is below 1, never empties, and is faster. Just above it the
-    rider empties (the search's step is 2^-12 of its bracket of 0.7: 1e-3 is well past it)."""
+    power; the fastest multiple is below 1 and faster, and no multiple of a brute-force grid
+    (0.001 apart) is faster than it by more than 0.01 s (the time is flat at its best, and the
+    search's last step is 1e-5)."""
     from ttpace.model.race_model import RaceModel
     from ttpace.planning.pacing_rules import even_pacing
 
@@ -830,12 +831,11 @@ def test_a_draw_with_less_w_prime_rides_below_the_cp_scaled_plan_and_is_faster()
     even_w, _ = even_pacing(nominal)
     weak = RaceModel(flat_course(), segments, {**RIDER, "w_prime_j": 0.6 * RIDER["w_prime_j"]}, params, card)
     plan = np.array([even_w])
-    m, time_s = MC.lasting_multiple(weak, plan)
+    m, time_s = MC.fastest_multiple(weak, plan)
     as_is = weak.simulate(plan[None, :])
-    lasting = weak.simulate(m * plan[None, :])
-    assert time_s == lasting.finish_time_s[0]  # the search's own race of the multiple it returns
-    assert as_is.min_energy[0] == 0.0 and m < 1.0
-    assert lasting.min_energy[0] > 0.0 and lasting.finish_time_s[0] < as_is.finish_time_s[0]
-    assert weak.simulate((m + 1e-3) * plan[None, :]).min_energy[0] == 0.0
-    # The nominal rider on his own even pacing: the multiple is 1 to the search's precision.
-    assert MC.lasting_multiple(nominal, plan)[0] == pytest.approx(1.0, abs=2e-4)
+    assert time_s == weak.simulate(m * plan[None, :]).finish_time_s[0]  # the search's own race of it
+    assert as_is.min_energy[0] == 0.0 and m < 1.0 and time_s < as_is.finish_time_s[0]
+    grid = np.arange(0.9, 1.1, 0.001)
+    assert time_s <= weak.simulate(grid[:, None] * plan[None, :]).finish_time_s.min() + 0.01
+    # The nominal rider on his own even pacing (the highest power that lasts): the multiple is 1.
+    assert MC.fastest_multiple(nominal, plan)[0] == pytest.approx(1.0, abs=1e-3)

@@ -743,12 +743,13 @@ $defs:
         title: Reoptimise Check
         type: integer
       ride:
-        default: highest-lasting
-        description: 'How each draw rides the nominal plan: its targets times the highest multiple with
-          which the draw''s rider lasts to the line, or times its CP over the nominal CP (a draw with
-          another mix of CP and W'' then empties early or finishes with energy to spare).'
+        default: fastest-multiple
+        description: 'How each draw rides the nominal plan: its targets times the multiple with which
+          the draw''s rider finishes soonest (under curve, the highest that never empties him before the
+          line), or times its CP over the nominal CP (a draw with another mix of CP and W'' then empties
+          early or finishes with energy to spare).'
         enum:
-        - highest-lasting
+        - fastest-multiple
         - cp-scaled
         title: Ride
         type: string

@@ -6,9 +6,10 @@ fast will this rider be, riding the plan we give him", and a rider paces by effo
 in absolute watts would exhaust a rider weaker than we think (or waste one who is
 stronger), which measures our plan's mismatch, not the race.
 
-- ``highest-lasting`` (the default): the highest multiple with which the sample rider
-  lasts to the line, never empty before it (:func:`lasting_multiple`, the search even
-  pacing does): the plan's shape ridden to the sample's own tank, as a rider paces by feel.
+- ``fastest-multiple`` (the default): the multiple with which the sample rider finishes
+  soonest (:func:`fastest_multiple`): the plan's shape ridden to the sample's own tank, as a
+  rider paces by feel; under ``curve`` the highest multiple that never empties him before the
+  line.
 - ``cp-scaled``: the sample rider's CP over the nominal CP. A draw that changes the mix of
   CP and W' then rides at the wrong effort: with a low 4-min point the tank runs dry early
   (Ganna, Tokyo: 3,388.1 s, where scaled by the curve's power at the race's duration the
@@ -230,38 +231,38 @@ def draw(inputs: list[Uncertain], n: int, rng: np.random.Generator) -> pd.DataFr
 
 
 #: How a draw rides the nominal plan (module docstring; validation.ride).
-RIDES = ("highest-lasting", "cp-scaled")
-#: The lasting multiple's bracket [-] (a draw's rider 30 % weaker or 40 % stronger than the
-#: nominal is far outside any prior) and its search: two rounds of 63 races, one simulator call
-#: each, narrow it 4,096-fold, to 1.7e-4 of the power (6e-5 of the time, 0.2 s of an hour).
-LASTING_BRACKET = (0.7, 1.4)
-_LASTING_HALVINGS, _LASTING_PER_ROUND = 12, 63
+RIDES = ("fastest-multiple", "cp-scaled")
+#: The multiple's bracket [-] (a draw's rider 30 % weaker or 40 % stronger than the nominal is
+#: far outside any prior) and its search: three rounds of 63 races, one simulator call each,
+#: each zooming on the fastest and its two neighbours: 1.7e-4 of the power after two, where the
+#: time is flat (first order) in the multiple.
+MULTIPLE_BRACKET = (0.7, 1.4)
+_MULTIPLE_ROUNDS, _MULTIPLE_PER_ROUND = 3, 63
 
 
-def lasting_multiple(model: RaceModel, plan_w) -> tuple[float, float]:
-    """(the highest multiple [-] of the plan's targets with which the model's rider lasts to the
-    line, never empty before it, within :data:`LASTING_BRACKET` (its low end taken to last; the
-    high end no more than Pmax over the highest target), and that race's finishing time [s]):
-    the search of even pacing (:func:`ttpace.planning.pacing_rules.highest_lasting_w`) on the
-    plan's shape. The time is the search's own race of that multiple, where it raced it."""
+def fastest_multiple(model: RaceModel, plan_w) -> tuple[float, float]:
+    """(the multiple [-] of the plan's targets with which the model's rider finishes soonest,
+    within :data:`MULTIPLE_BRACKET` (its high end no more than Pmax over the highest target),
+    and that race's finishing time [s]). A rider who paces by feel rides the plan's shape as hard
+    as he can last: under the ``curve`` model that is the highest multiple that never empties
+    him before the line (harder, he empties and crawls home at the exhausted power); under the
+    paper's model, whose exhausted rider still holds CP, riding empty at CP costs nothing, and
+    "never empty" would hold him far below his best."""
     plan = np.asarray(plan_w, float)
-    raced = {}
-
-    def lasts(m):
-        res = model.simulate(np.asarray(m, float)[:, None] * plan[None, :])
-        raced.update(zip(np.asarray(m, float).tolist(), res.finish_time_s.tolist()))
-        return (res.min_energy > 0.0) & np.isfinite(res.finish_time_s)
-
-    low, high = LASTING_BRACKET
+    low, high = MULTIPLE_BRACKET
     high = max(min(high, float(model.rider["pmax_w"]) / float(plan.max())), low)
-    m = highest_lasting_w(lasts, low, high, halvings=_LASTING_HALVINGS, per_round=_LASTING_PER_ROUND)
-    time_s = raced.get(m)
-    if time_s is None:  # the bracket's low end, never raced by the search
-        time_s = float(model.simulate(m * plan[None, :]).finish_time_s[0])
-    return m, time_s
+    best_m, best_s = 1.0, np.inf
+    for _ in range(_MULTIPLE_ROUNDS):
+        m = np.linspace(low, high, _MULTIPLE_PER_ROUND)
+        t = model.simulate(m[:, None] * plan[None, :]).finish_time_s
+        k = int(np.argmin(np.where(np.isfinite(t), t, np.inf)))
+        if np.isfinite(t[k]) and t[k] < best_s:
+            best_m, best_s = float(m[k]), float(t[k])
+        low, high = m[max(k - 1, 0)], m[min(k + 1, m.size - 1)]
+    return best_m, best_s
 
 
-def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride="highest-lasting"):
+def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride="fastest-multiple"):
     """(finishing time [s], CP [W], multiple of the plan ridden [-]) of each draw racing the
     nominal plan as ``ride`` says (:data:`RIDES`); NaN for a draw whose curve cannot be fitted."""
     if ride not in RIDES:
@@ -277,7 +278,7 @@ def race_draws(setup: RaceSetup, draws: pd.DataFrame, plan_w, cp_nominal_w, ride
             multiples[i] = rider["cp_w"] / cp_nominal_w
             times[i] = model.simulate((np.asarray(plan_w) * multiples[i])[None, :]).finish_time_s[0]
         else:
-            multiples[i], times[i] = lasting_multiple(model, plan_w)
+            multiples[i], times[i] = fastest_multiple(model, plan_w)
     return times, cps, multiples
 
 
@@ -285,7 +286,7 @@ def nominal_values(inputs) -> dict:
     return {x.name: float(x.nominal) for x in inputs}
 
 
-def tornado(setup: RaceSetup, inputs, plan_w, cp_nominal_w, nominal_s, ride="highest-lasting"):
+def tornado(setup: RaceSetup, inputs, plan_w, cp_nominal_w, nominal_s, ride="fastest-multiple"):
     """Each input alone at its 5 % and 95 % points, the others nominal, each ridden as the draws
     are (``ride``): time minus nominal [s]."""
     base = nominal_values(inputs)
@@ -358,7 +359,7 @@ def day_params(base: ModelParams, day: RaceDay) -> ModelParams:
 
 
 def predict(setup: RaceSetup, priors: dict, opt: OptimizerConfig, samples: int, rng: np.random.Generator,
-            reoptimise_check: int = 0, ride: str = "highest-lasting") -> dict:
+            reoptimise_check: int = 0, ride: str = "fastest-multiple") -> dict:
     """The Monte Carlo of one race under one model: summary, draws with their times, tornado."""
     setup.inputs = inputs = build_inputs(setup, priors)
     # The nominal conditions go through the same path as every draw (the day's air, the refit), so

@@ -134,7 +134,7 @@ def _entries_named(path, days: dict, races) -> list[str]:
 
 
 def run(race_days_path, priors_path, results_csv, courses_dir, fits_dir, riders_dir, races, models: list[ModelSpec],
-        opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0, ride="highest-lasting") -> ValidationResult:
+        opt: OptimizerConfig, samples=1000, seed=0, reoptimise_check=0, ride="fastest-multiple") -> ValidationResult:
     """Validate the race-day entries named (all of the file's when None).
 
     ``results_csv`` None or absent: the reference data is not there; the result says so (an

@@ -295,10 +295,11 @@ class ValidationConfig(_Section):
     seed: int = Field(2229048, ge=0, description="Seed of the Monte Carlo (numpy needs it >= 0).")
     reoptimise_check: int = Field(3, ge=0, description="Draws re-optimised for their own conditions, to measure "
                                   "what racing the nominal plan scaled to the draw's CP gives away.")
-    ride: Literal["highest-lasting", "cp-scaled"] = Field(
-        "highest-lasting", description="How each draw rides the nominal plan: its targets times the highest "
-        "multiple with which the draw's rider lasts to the line, or times its CP over the nominal CP (a draw with "
-        "another mix of CP and W' then empties early or finishes with energy to spare).")
+    ride: Literal["fastest-multiple", "cp-scaled"] = Field(
+        "fastest-multiple", description="How each draw rides the nominal plan: its targets times the multiple "
+        "with which the draw's rider finishes soonest (under curve, the highest that never empties him before the "
+        "line), or times its CP over the nominal CP (a draw with another mix of CP and W' then empties early or "
+        "finishes with energy to spare).")
     paper_model: dict[str, str | bool | int | float] = Field(
         default_factory=lambda: {"physics": "paper", "fatigue": "paper"},
         description="Model parameters of the paper's model, the second model of the validation table.")
