@@ -43,7 +43,6 @@ from ttpace.model.rider_fit import fit_omni_pd
 from ttpace.params.config import OptimizerConfig
 from ttpace.params.model_params import PARAM_RANGES, ModelParams
 from ttpace.planning.optimize import optimise, power_levels
-from ttpace.planning.pacing_rules import highest_lasting_w
 
 #: Quantiles of the tornado and of the interval.
 LOW_Q, HIGH_Q = 0.05, 0.95
