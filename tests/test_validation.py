@@ -796,10 +796,11 @@ def _steady_speed_at(power_w, cda_m2=CDA_M2):
 
 def test_a_draw_rides_the_plan_to_its_own_tank_as_the_closed_form_says():
     """fastest-multiple: on a flat straight road a one-target plan is ridden at the power that
-    empties the rider exactly at the line (harder, he empties and crawls home), L / v(P) = T(P), with v the cubic's steady speed and T
-    the curve's time to exhaustion (the curve model drains 1/T(P) a second at powers held up to
-    an hour). The rider starts at v(P), so the race is at one speed. 1e-3: the simulator's time
-    error (2e-4) and the search's last step (1e-5 of the power), far below a watt's effect."""
+    empties the rider exactly at the line (harder, he empties and crawls home), L / v(P) = T(P),
+    with v the cubic's steady speed and T the curve's time to exhaustion (the curve model
+    drains 1/T(P) a second at powers held up to an hour). The rider starts at v(P), so the
+    race is at one speed. 1e-3: the simulator's time error (2e-4) and the search's last step
+    (1e-5 of the power), far below a watt's effect."""
     from ttpace.model.fatigue import curve_time_to_exhaustion_s
 
     p_star = sopt.brentq(lambda p: LENGTH_M / _steady_speed_at(p) - float(curve_time_to_exhaustion_s(
