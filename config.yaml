@@ -87,7 +87,8 @@ validation:
 
 # The team time trial (`ttpace team`, README "The team time trial"): the drafting table
 # (Blocken et al. 2018) and which of its gaps the line rides, the change of lead, and the
-# plan's search (pull lengths, drop points, rounds and time budgets).
+# plan's search (pull lengths, drop points, rounds and budgets: counts of races of the line,
+# so the same plan on any machine).
 team:
   teams_dir: data/teams
   riders_dir: data/teams/riders
@@ -98,9 +99,12 @@ team:
   pull_choices_m: [0, 200, 400, 600, 800, 1000, 1200, 1400, 1600]
   drop_fractions: [0.5, 0.65, 0.8, 0.9]
   max_rounds: 50
-  time_budget_s: 45.0
+  max_evaluations: 9000
+  time_budget_s: null
   studies: true
-  squad_time_budget_s: 10.0
+  squad_max_evaluations: 2000
+  squad_time_budget_s: null
+  squad_chunks: 4
 
 # Plans that hold up (`ttpace optimize --objective`): the objective over the race day's
 # scenarios (forecast members, or members of the wind error model, x draws of missed

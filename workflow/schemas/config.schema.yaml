@@ -559,13 +559,25 @@ $defs:
         minimum: 0
         title: Max Rounds
         type: integer
+      max_evaluations:
+        default: 9000
+        description: 'Races of the line after which the plan''s search stops (half for the grid''s descents,
+          the rest for the refinement; it stops at most one decision''s races past it): the same plan
+          on any machine. 9,000 is about what the former 45 s wall-time budget reached on the demo hilly
+          loop on a 2-core AMD EPYC (9,178 races in 45.9 s; 7,255 on Tokyo).'
+        maximum: 10000000
+        minimum: 1
+        title: Max Evaluations
+        type: integer
       time_budget_s:
-        default: 45.0
-        description: Wall time after which the descent stops at the end of its round [s] (the plan says
-          so).
-        exclusiveMinimum: 0
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: 'Optional safety cap on the plan''s search [s] of wall time, off (null) by default:
+          where a search it stops ends depends on the machine''s speed and load, so two runs may differ.'
         title: Time Budget S
-        type: number
       studies:
         default: true
         description: 'The report''s team studies: every team on every course planned again with no drops,
@@ -573,13 +585,35 @@ $defs:
           plan and the plan''s baselines (a figure and a table each).'
         title: Studies
         type: boolean
+      squad_max_evaluations:
+        default: 2000
+        description: 'Races of the line after which the search of each team the roster screen plans stops,
+          when the roster is larger than the team''s size; the chosen team is then planned again with
+          max_evaluations. 2,000 is about what the former 10 s budget reached per team on the demo hilly
+          loop on a 2-core AMD EPYC (the 45 s plan: 9,178 races).'
+        maximum: 10000000
+        minimum: 1
+        title: Squad Max Evaluations
+        type: integer
       squad_time_budget_s:
-        default: 10.0
-        description: Search time of each team the roster screen plans, when the roster is larger than
-          the team's size [s]; the chosen team is then planned again with time_budget_s.
-        exclusiveMinimum: 0
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: Optional safety cap on the search of each team of the roster screen [s] of wall time,
+          off (null) by default (see time_budget_s).
         title: Squad Time Budget S
-        type: number
+      squad_chunks:
+        default: 4
+        description: 'Chunks the roster screen''s teams are split into (round-robin in order of their
+          lower bound), each screened on its own (a job of the pipeline each) and gathered: the best over
+          the chunks. A one-job run screens the same chunks in turn, so the chosen team and its plan are
+          the same.'
+        maximum: 10000
+        minimum: 1
+        title: Squad Chunks
+        type: integer
     title: TeamConfig
     type: object
   TreeConfig:

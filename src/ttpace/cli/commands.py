@@ -136,10 +136,14 @@ COMMANDS = [
         input_file("--riders", required=True, help="folder of the fitted riders NAME.json (`ttpace fit`), each "
                    "with the card its fit recorded"),
         SETTINGS,
+        input_file("--squad-parts", nargs="+", metavar="PART", help="the roster screen's parts, one a chunk "
+                   "(`ttpace step team-squad-chunk`): the best team of them is planned instead of screening the "
+                   "roster here (the same team and plan)"),
         output_file("-o", "--output", required=True, help="output folder: plan.csv (one row a pull) and plan.json"),
     ], config_keys=[
         Setting("--gap", "team.gap"), Setting("--drift-back-mps", "team.drift_back_mps"),
-        Setting("--time-budget-s", "team.time_budget_s"), Setting("--max-rounds", "team.max_rounds"),
+        Setting("--max-evaluations", "team.max_evaluations"), Setting("--time-budget-s", "team.time_budget_s"),
+        Setting("--max-rounds", "team.max_rounds"),
     ], extra=[*MODEL_OPTIONS,
               option("--counted", type=int, metavar="N", help="time the team on its N-th rider instead of the "
                      "team file's counted (the report's study of counted rider 3 against 4)"),
@@ -359,6 +363,20 @@ STEPS = [
                 PLANS.but("plan CSVs (RIDER/COURSE/WEATHER.csv, JSON beside)"),
                 TABLE.but("output stem: STEM.csv and STEM.md"),
             ]),
+
+    Command("team-squad-chunk", steps.team_squad_chunk, "one chunk of a team's roster screen (a cluster's job): "
+            "its teams planned, for `ttpace team --squad-parts`", files=[
+                COURSE.but("course Parquet (results/courses/NAME.parquet)"),
+                SEGMENTS.but("segments CSV (default: beside the course)"),
+                input_file("--team", required=True, help="team file whose roster is larger than its size"),
+                input_file("--riders", required=True, help="folder of the fitted riders NAME.json"),
+                SETTINGS,
+                output_file("-o", "--output", required=True, help="the part, JSON"),
+            ], config_keys=[
+                Setting("--squad-max-evaluations", "team.squad_max_evaluations"),
+            ], extra=[*MODEL_OPTIONS,
+                      option("--chunk", required=True, metavar="K/N", help="the K-th of N chunks of the roster's "
+                             "teams (in order of their lower bound, dealt round-robin)")]),
 
     Command("team-study", steps.team_study, "a team's studies: its plan against its baselines and its variants "
             "(no drops, counted rider 3, the drafting range's ends)", files=[

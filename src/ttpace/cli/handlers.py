@@ -322,15 +322,19 @@ def team(args):
     from ttpace.planning import team_files
 
     outputs = team_files.team_outputs(args.output)
+    from ttpace.planning.team_squad_parts import read_part
+
     inputs = {"--course": args.course, "--segments": args.segments, "--team": args.team, "--riders": args.riders,
-              "--settings": args.settings}
+              "--settings": args.settings, "--squad-parts": args.squad_parts}
     check_paths(inputs, outputs)
     team_files.check_team_folder(args.output)
     cfg = config_of(args)
     params = run_params(args, cfg)
     team_files.check_team_params(params)
+    parts = [read_part(p) for p in args.squad_parts] if args.squad_parts else None
     table, summary = team_files.make_team_plan(args.course, args.team, args.riders, cfg, params, args.segments,
-                                               counted=args.counted, allow_drops=False if args.no_drops else None)
+                                               counted=args.counted, allow_drops=False if args.no_drops else None,
+                                               squad_parts=parts)
     summary["weather"] = getattr(args, "weather", None)
     with team_files.atomic_folder(args.output) as outdir:  # every file or none
         team_files.write_team_plan(outdir, table, summary)

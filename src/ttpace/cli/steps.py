@@ -184,6 +184,24 @@ def team_study(args):
     plots.save(study_figure(table, args.name), Path(args.figure))
 
 
+def team_squad_chunk(args):
+    from ttpace.planning import team_files
+    from ttpace.planning import team_squad_parts as P
+
+    chunk, chunks = P.parse_chunk(args.chunk)
+    check_paths({"--course": args.course, "--segments": args.segments, "--team": args.team, "--riders": args.riders,
+                 "--settings": args.settings}, {"-o": Path(args.output)})
+    cfg = config_of(args)
+    params = run_params(args, cfg)
+    team_files.check_team_params(params)
+    ti = team_files.read_team_inputs(args.course, args.team, args.riders, cfg, params, args.segments)
+    part = team_files.screen_chunk(ti, chunk, chunks)
+    P.write_part(args.output, chunk, chunks, part["key"], part["teams"], part["chunk_teams"], part["planned"],
+                 part["dropped_by_bound"], part["bound_valid"], ti.team.name)
+    print(f"{ti.team.name}: chunk {chunk}/{chunks}: {len(part['chunk_teams'])} of {part['teams']} teams, "
+          f"{len(part['planned'])} planned, {part['dropped_by_bound']} dropped by the bound")
+
+
 def report_index(args):
     from ttpace.outputs.index_page import index_page
 

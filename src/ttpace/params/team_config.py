@@ -12,6 +12,11 @@ from pydantic import Field, model_validator
 
 from ttpace.params.section import _Section
 
+#: The default budgets [races]: what the former wall-time budgets (45 s a plan, 10 s a team of
+#: the roster screen) reached on the demo courses on this project's 2-core machine.
+MAX_EVALUATIONS = 9000
+SQUAD_MAX_EVALUATIONS = 2000
+
 
 class TeamConfig(_Section):
     """The team time trial (``ttpace team``): drafting, the change of lead, the plan's search."""
@@ -36,15 +41,29 @@ class TeamConfig(_Section):
     drop_fractions: list[Annotated[float, Field(gt=0, lt=1)]] = Field(
         [0.5, 0.65, 0.8, 0.9], description="Where a rider may be planned to drop, as fractions of the course.")
     max_rounds: int = Field(50, ge=0, le=10000, description="Most rounds of the plan's descent.")
-    time_budget_s: float = Field(45.0, gt=0, description="Wall time after which the descent stops at the end of "
-                                 "its round [s] (the plan says so).")
-
+    max_evaluations: int = Field(
+        MAX_EVALUATIONS, ge=1, le=10_000_000, description="Races of the line after which the plan's search "
+        "stops (half for the grid's descents, the rest for the refinement; it stops at most one decision's "
+        "races past it): the same plan on any machine. 9,000 is about what the former 45 s wall-time budget "
+        "reached on the demo hilly loop on a 2-core AMD EPYC (9,178 races in 45.9 s; 7,255 on Tokyo).")
+    time_budget_s: float | None = Field(None, gt=0, description="Optional safety cap on the plan's search "
+                                        "[s] of wall time, off (null) by default: where a search it stops ends "
+                                        "depends on the machine's speed and load, so two runs may differ.")
     studies: bool = Field(True, description="The report's team studies: every team on every course planned again "
                           "with no drops, timed on its third rider, and at each end of the drafting table's range of "
                           "gaps, against its plan and the plan's baselines (a figure and a table each).")
-    squad_time_budget_s: float = Field(10.0, gt=0, description="Search time of each team the roster screen "
-                                       "plans, when the roster is larger than the team's size [s]; the chosen "
-                                       "team is then planned again with time_budget_s.")
+    squad_max_evaluations: int = Field(
+        SQUAD_MAX_EVALUATIONS, ge=1, le=10_000_000, description="Races of the line after which the search of "
+        "each team the roster screen plans stops, when the roster is larger than the team's size; the chosen "
+        "team is then planned again with max_evaluations. 2,000 is about what the former 10 s budget reached "
+        "per team on the demo hilly loop on a 2-core AMD EPYC (the 45 s plan: 9,178 races).")
+    squad_time_budget_s: float | None = Field(None, gt=0, description="Optional safety cap on the search of "
+                                              "each team of the roster screen [s] of wall time, off (null) by "
+                                              "default (see time_budget_s).")
+    squad_chunks: int = Field(4, ge=1, le=10_000, description="Chunks the roster screen's teams are split into "
+                              "(round-robin in order of their lower bound), each screened on its own (a job of "
+                              "the pipeline each) and gathered: the best over the chunks. A one-job run screens "
+                              "the same chunks in turn, so the chosen team and its plan are the same.")
 
     @model_validator(mode="after")
     def _some_pull(self):

@@ -91,6 +91,36 @@ class Outcome:
     evaluations: int = 0
 
 
+@dataclass(frozen=True)
+class Budget:
+    """Where a search stops: at ``max_evaluations`` races of the line [count] (the same place on
+    any machine), or, if a wall-time cap is set, at ``deadline`` (a :func:`time.perf_counter`
+    value [s]; where it stops then depends on the machine's speed and load). None: no limit.
+    A search checks it between races of the scale (:func:`best_scale`'s), so it stops at most
+    one decision's races past ``max_evaluations``."""
+
+    max_evaluations: int | None = None
+    deadline: float | None = None
+
+    def spent(self, evaluations: int) -> bool:
+        """Whether a search that has raced ``evaluations`` times must stop."""
+        if self.max_evaluations is not None and evaluations >= self.max_evaluations:
+            return True
+        return self.deadline is not None and time.perf_counter() > self.deadline
+
+    def share(self, evaluations: int, fraction: float) -> Budget:
+        """A budget of ``fraction`` of what is left after ``evaluations`` races (and of the time left)."""
+        left = None if self.max_evaluations is None else max(0, self.max_evaluations - evaluations)
+        now = time.perf_counter()
+        return Budget(None if left is None else evaluations + int(fraction * left),
+                      None if self.deadline is None else now + fraction * max(0.0, self.deadline - now))
+
+    @staticmethod
+    def of(max_evaluations=None, time_budget_s=None) -> Budget:
+        """A budget of a count of races and an optional wall-time cap [s] from now."""
+        return Budget(max_evaluations, None if time_budget_s is None else time.perf_counter() + time_budget_s)
+
+
 @dataclass
 class TeamPlan:
     best: Outcome
@@ -102,6 +132,9 @@ class TeamPlan:
     history: list = field(default_factory=list)
     grid_best: Outcome | None = None  # the grid's best, before ttpace.planning.team_refine refined it
     refine_moves: int = 0  # continuous moves the refinement took
+    #: What stopped the search: "max_evaluations", "time_budget_s" (the wall-time cap) or None
+    #: (it converged: no move was faster).
+    stopped_by: str | None = None
 
 
 # ------------------------------------------------------------------ pulls and lead power
@@ -368,9 +401,10 @@ def start_orders(line) -> list[tuple[int, ...]]:
     return list(dict.fromkeys([tuple(range(n)), by_cp, by_cp[::-1]]))
 
 
-def descend(line, lead, rules, space, start: Outcome, cache: dict, max_rounds, deadline):
+def descend(line, lead, rules, space, start: Outcome, cache: dict, max_rounds, budget: Budget, used: int = 0):
     """Steepest descent from ``start``: each round races every move not seen yet in this descent
-    (``cache`` keeps every decision raced, by any descent) and takes the fastest if it gains;
+    (``cache`` keeps every decision raced, by any descent) and takes the fastest if it gains,
+    until ``budget`` is spent (``used`` races before this descent count against it);
     (best, evaluations, rounds, times)."""
     best, evaluations, rounds, history = start, 0, 0, [start.finish_time_s]
     seen = {start.decisions}
@@ -378,7 +412,7 @@ def descend(line, lead, rules, space, start: Outcome, cache: dict, max_rounds, d
         rounds += 1
         round_best = best
         for cand in moves(best.decisions, rules, space):
-            if deadline is not None and time.perf_counter() > deadline:
+            if budget.spent(used + evaluations):
                 break  # within the round too: a round on a long course may outlast a start's share
             if cand in seen:
                 continue
@@ -396,7 +430,7 @@ def descend(line, lead, rules, space, start: Outcome, cache: dict, max_rounds, d
             break
         best = round_best
         history.append(best.finish_time_s)
-        if deadline is not None and time.perf_counter() > deadline:
+        if budget.spent(used + evaluations):
             break
     return best, evaluations, rounds, history
 
@@ -409,13 +443,14 @@ def _start_sequence(starts):
     return firsts + [o for o in ranked if all(o is not f for f in firsts)]
 
 
-def optimise(line, lead, rules: Rules, space: Space, max_rounds=50, time_budget_s=None) -> TeamPlan:
+def optimise(line, lead, rules: Rules, space: Space, max_rounds=50, budget: Budget | None = None) -> TeamPlan:
     """The discrete search (module docstring): the baselines, then a steepest descent from the
     better one's pulls in each start order (:func:`start_orders`) and each lead-power shape; the
-    fastest. Stops starting descents (and a descent its rounds) once ``time_budget_s`` is spent.
-    :func:`ttpace.planning.team_refine.plan` refines its best with continuous moves."""
+    fastest. Stops starting descents (and a descent its rounds) once ``budget`` is spent (the
+    baselines and the starts are always raced). :func:`ttpace.planning.team_refine.plan` refines
+    its best with continuous moves."""
     t0 = time.perf_counter()
-    deadline = None if time_budget_s is None else t0 + time_budget_s
+    budget = budget or Budget()
     equal, prop = baselines(line, lead, rules, space)
     base = min((equal, prop), key=lambda o: o.finish_time_s)
     best, evaluations = base, equal.evaluations + prop.evaluations
@@ -437,11 +472,10 @@ def optimise(line, lead, rules: Rules, space: Space, max_rounds=50, time_budget_
     # budget: on a short budget the first descent (constant speed, which descends poorly on a
     # hilly course) otherwise spent it all before another shape was tried.
     for k, start in enumerate(_start_sequence(starts)):
-        now = time.perf_counter()
-        if deadline is not None and now > deadline:
+        if budget.spent(evaluations):
             break
-        share = None if deadline is None else now + (deadline - now) / max(1, len(space.shapes) - k)
-        found, n_eval, n_rounds, _ = descend(line, lead, rules, space, start, cache, max_rounds, share)
+        share = budget.share(evaluations, 1.0 / max(1, len(space.shapes) - k))
+        found, n_eval, n_rounds, _ = descend(line, lead, rules, space, start, cache, max_rounds, share, evaluations)
         evaluations += n_eval
         rounds += n_rounds
         if found.finish_time_s < best.finish_time_s - MIN_GAIN_S:

@@ -32,6 +32,7 @@ from ttpace.params.model_params import params_record
 from ttpace.planning import team as T
 from ttpace.planning import team_refine as R
 from ttpace.planning import team_squad as S
+from ttpace.planning import team_squad_parts as P
 from ttpace.planning.feasibility import SIMULATOR_ERROR, hardest_effort, within_curve
 from ttpace.planning.team_line import TeamLine, line_rider, swing_off_s
 
@@ -114,18 +115,25 @@ def line_of(ti: TeamInputs, names):
     return line, lead, rules
 
 
-def choose_team(ti: TeamInputs):
-    """The starters: the roster itself when it is ``size`` riders, else the roster screen's best
-    (:mod:`ttpace.planning.team_squad`); (names, the squad's summary or None)."""
+def _squad_key(ti: TeamInputs) -> str:
+    """The key a roster screen's parts of this team carry (:func:`ttpace.planning.team_squad_parts.squad_key`)."""
+    hashes = {name: rec["sha256"] for name, rec in input_record(ti.inputs).items()}
+    rules = {"counted": ti.team.counted, "allow_drops": ti.team.allow_drops, "size": ti.team.size,
+             "roster": list(ti.team.roster), "must_finish": list(ti.team.must_finish)}
+    return P.squad_key(hashes, params_record(ti.params), ti.cfg.team.model_dump(), rules)
+
+
+def _screened(ti: TeamInputs):
+    """(every team of the roster, their bounds, whether the bound holds, plan_of a team)."""
     team, cfg = ti.team, ti.cfg
-    if len(team.roster) == team.size:
-        return list(team.roster), None
     teams = S.teams_of(team.roster, team.size, team.must_finish)
     screening = S.bound_holds(ti.params)
     terms = None
 
     def bound_of(names):
         nonlocal terms
+        if not screening:
+            return 0.0
         line, _, _ = line_of(ti, list(names))
         terms = terms or S.course_terms(line)
         return S.lower_bound_s(line.riders, ti.fractions, team.counted, terms, ti.params.g_mps2,
@@ -134,14 +142,51 @@ def choose_team(ti: TeamInputs):
     def plan_of(names):
         line, lead, rules = line_of(ti, list(names))
         return R.plan(line, lead, rules, search_space(line, cfg), max_rounds=cfg.team.max_rounds,
-                      time_budget_s=cfg.team.squad_time_budget_s)
+                      max_evaluations=cfg.team.squad_max_evaluations, time_budget_s=cfg.team.squad_time_budget_s)
 
-    planned, dropped = S.screen(teams, bound_of, plan_of, screening)
-    squad = {"teams": len(teams), "planned": len(planned), "dropped_by_bound": dropped,
-             "bound_valid": screening, "time_budget_s_each": cfg.team.squad_time_budget_s,
-             "best": [{"team": list(t), "finish_time_s": finite_or_none(time_s), "lower_bound_s": b}
-                      for t, time_s, b, _ in planned[:S.KEEP]]}
-    return list(planned[0][0]), squad
+    return teams, {t: bound_of(t) for t in teams}, screening, plan_of
+
+
+def screen_chunk(ti: TeamInputs, chunk: int, chunks: int) -> dict:
+    """The roster screen of the ``chunk``-th (from 1) of ``chunks`` chunks of the team's teams
+    (:func:`ttpace.planning.team_squad.chunks`): the part ``ttpace step team-squad-chunk`` writes."""
+    if len(ti.team.roster) == ti.team.size:
+        raise InputError(ti.inputs["team"], "roster", f"{len(ti.team.roster)} riders for a team of "
+                         f"{ti.team.size}: no roster screen to split (ttpace team plans it as it is)")
+    teams, bounds, screening, plan_of = _screened(ti)
+    mine = S.chunks(teams, bounds, chunks)[chunk - 1]
+    rows, dropped = S.screen_chunk(mine, bounds, plan_of)
+    return {"chunk": chunk, "chunks": chunks, "key": _squad_key(ti), "teams": len(teams), "chunk_teams": mine,
+            "planned": rows, "dropped_by_bound": dropped, "bound_valid": screening, "path": f"chunk {chunk}"}
+
+
+def choose_team(ti: TeamInputs, parts=None):
+    """The starters: the roster itself when it is ``size`` riders, else the best of the roster
+    screen (:mod:`ttpace.planning.team_squad`) gathered from ``parts`` (each read by
+    :func:`ttpace.planning.team_squad_parts.read_part`) or, without them, from every chunk of
+    ``team.squad_chunks`` screened here in turn: the same computation; (names, the squad's
+    summary or None)."""
+    team, cfg = ti.team, ti.cfg
+    if len(team.roster) == team.size:
+        if parts:
+            raise InputError("--squad-parts", parts[0]["path"], f"{team.name} has a roster of its size "
+                             f"({team.size}): it is not screened, so no parts go with it")
+        return list(team.roster), None
+    if parts is None:
+        parts = [screen_chunk(ti, k, cfg.team.squad_chunks) for k in range(1, cfg.team.squad_chunks + 1)]
+    n_chunks = P.check_parts(parts, _squad_key(ti))
+    best = S.gather(p["planned"] for p in parts)
+    parts = sorted(parts, key=lambda p: p["chunk"])
+    squad = {"teams": parts[0]["teams"], "planned": len(best),
+             "dropped_by_bound": sum(p["dropped_by_bound"] for p in parts), "bound_valid": parts[0]["bound_valid"],
+             "max_evaluations_each": cfg.team.squad_max_evaluations,
+             "time_budget_s_each": cfg.team.squad_time_budget_s, "chunks": n_chunks,
+             "per_chunk": [{"chunk": p["chunk"], "teams": len(p["chunk_teams"]), "planned": len(p["planned"]),
+                            "dropped_by_bound": p["dropped_by_bound"]} for p in parts],
+             "best": [{"team": r["team"], "finish_time_s": finite_or_none(r["finish_time_s"]),
+                       "lower_bound_s": r["lower_bound_s"], "evaluations": r["evaluations"]}
+                      for r in best[:S.KEEP]]}
+    return list(best[0]["team"]), squad
 
 
 def search_space(line, cfg) -> T.Space:
@@ -238,15 +283,16 @@ def lead_for(line, lead):
 
 
 def make_team_plan(course_path, team_path, riders_dir, cfg, params, segments_path=None, counted=None,
-                   allow_drops=None):
+                   allow_drops=None, squad_parts=None):
     """Plan a team on a course: (plan table, JSON summary); ``counted``, ``allow_drops``: see
-    :func:`read_team_inputs`."""
+    :func:`read_team_inputs`; ``squad_parts``: the roster screen's parts (:func:`choose_team`)."""
     ti = read_team_inputs(course_path, team_path, riders_dir, cfg, params, segments_path, counted, allow_drops)
-    names, squad = choose_team(ti)
+    names, squad = choose_team(ti, squad_parts)
     team, gap = ti.team, ti.gap_m
     line, lead, rules = line_of(ti, names)
     space = search_space(line, cfg)
-    plan = R.plan(line, lead, rules, space, max_rounds=cfg.team.max_rounds, time_budget_s=cfg.team.time_budget_s)
+    plan = R.plan(line, lead, rules, space, max_rounds=cfg.team.max_rounds, max_evaluations=cfg.team.max_evaluations,
+                  time_budget_s=cfg.team.time_budget_s)
     best = plan.best
     if not math.isfinite(best.finish_time_s):
         raise InputError(team_path, "", f"no plan keeps every rider of {team.name} within his curve on "
@@ -274,7 +320,7 @@ def make_team_plan(course_path, team_path, riders_dir, cfg, params, segments_pat
                                           zip(ti.segments["start_m"], ti.segments["end_m"], d.stretch)]},
         "change_of_lead": change_of_lead(line, lead, rules, best),
         "search": {"evaluations": plan.evaluations, "rounds": plan.rounds, "wall_time_s": plan.wall_time_s,
-                   "history_s": plan.history, "stopped_by_budget": plan.wall_time_s > cfg.team.time_budget_s,
+                   "history_s": plan.history, "stopped_by": plan.stopped_by,
                    "grid_best_s": finite_or_none(plan.grid_best.finish_time_s) if plan.grid_best else None,
                    "refine_moves": plan.refine_moves,
                    "scale_tolerance": T.SCALE_TOLERANCE},

@@ -32,7 +32,8 @@ import numpy as np
 
 from ttpace.planning import team as T
 
-#: Share of the time budget the grid's descents may use; the refinement has the rest.
+#: Share of the budget (races, and the wall-time cap if set) the grid's descents may use; the
+#: refinement has the rest.
 DESCENT_SHARE = 0.5
 #: Relative steps of the pattern search, largest first: a pull or a stretch factor times
 #: ``1 ± step``, a drop point moved by ``step`` x :data:`DROP_STEP_FRACTION` of the course.
@@ -58,18 +59,15 @@ def _faster(out, best) -> bool:
     return out.finish_time_s < best.finish_time_s - T.MIN_GAIN_S
 
 
-def _spent(deadline) -> bool:
-    return deadline is not None and time.perf_counter() > deadline
-
-
-def balance(line, lead, rules, best: T.Outcome, deadline=None):
-    """Scale the pulls to the energy each rider has left (module docstring, 1); (best, races)."""
+def balance(line, lead, rules, best: T.Outcome, budget: T.Budget, used: int = 0):
+    """Scale the pulls to the energy each rider has left (module docstring, 1), until ``budget``
+    is spent (``used`` races before count against it); (best, races)."""
     kappa, evaluations = 1.0, 0
     for _ in range(BALANCE_ROUNDS):
         d = best.decisions
         pullers = [i for i in d.order if d.pull_m[i] > 0]
         low = lowest_energy(best.race)
-        if len(pullers) < 2 or np.ptp(low[pullers]) < 1e-3 or kappa < MIN_KAPPA or _spent(deadline):
+        if len(pullers) < 2 or np.ptp(low[pullers]) < 1e-3 or kappa < MIN_KAPPA or budget.spent(used + evaluations):
             break
         mean = float(np.mean(low[pullers]))
         pulls = list(d.pull_m)
@@ -106,14 +104,14 @@ def continuous_moves(d: T.Decisions, step: float, length_m: float):
                 yield replace(d, drop_m=tuple(drops))
 
 
-def pattern_search(line, lead, rules, best: T.Outcome, deadline=None):
-    """The first faster move at each step, the step halved when none is (module docstring, 2);
-    (best, races, moves taken)."""
+def pattern_search(line, lead, rules, best: T.Outcome, budget: T.Budget, used: int = 0):
+    """The first faster move at each step, the step halved when none is (module docstring, 2),
+    until ``budget`` is spent (``used`` races before count against it); (best, races, moves taken)."""
     length_m = float(line.cell_end_m[-1])
     seen, evaluations, taken = {best.decisions}, 0, 0
     for step in STEPS:
         improved = True
-        while improved and not _spent(deadline):
+        while improved and not budget.spent(used + evaluations):
             improved = False
             for cand in continuous_moves(best.decisions, step, length_m):
                 if cand in seen:
@@ -124,31 +122,37 @@ def pattern_search(line, lead, rules, best: T.Outcome, deadline=None):
                 if _faster(out, best):
                     best, improved, taken = out, True, taken + 1
                     break
-                if _spent(deadline):
+                if budget.spent(used + evaluations):
                     break
     return best, evaluations, taken
 
 
-def refine(line, lead, rules, start: T.Outcome, deadline=None):
-    """The grid's best refined (module docstring); (best, races, moves taken)."""
+def refine(line, lead, rules, start: T.Outcome, budget: T.Budget | None = None, used: int = 0):
+    """The grid's best refined (module docstring) until ``budget`` is spent (``used`` races
+    before count against it); (best, races, moves taken)."""
     if start.race is None or not math.isfinite(start.finish_time_s):
         return start, 0, 0
+    budget = budget or T.Budget()
     best = start
     if not best.decisions.stretch:  # every stretch at 1: the same decision, now free to move
         best = replace(best, decisions=replace(best.decisions, stretch=(1.0,) * lead.n_stretches))
-    best, n_balance = balance(line, lead, rules, best, deadline)
-    best, n_pattern, taken = pattern_search(line, lead, rules, best, deadline)
+    best, n_balance = balance(line, lead, rules, best, budget, used)
+    best, n_pattern, taken = pattern_search(line, lead, rules, best, budget, used + n_balance)
     return best, n_balance + n_pattern, taken
 
 
-def plan(line, lead, rules, space: T.Space, max_rounds=50, time_budget_s=None) -> T.TeamPlan:
+def plan(line, lead, rules, space: T.Space, max_rounds=50, max_evaluations=None, time_budget_s=None) -> T.TeamPlan:
     """The team plan: the grid's search (:func:`ttpace.planning.team.optimise`, in
-    :data:`DESCENT_SHARE` of ``time_budget_s``), its best refined in the rest (:func:`refine`)."""
+    :data:`DESCENT_SHARE` of the budget), its best refined in the rest (:func:`refine`). The
+    budget is ``max_evaluations`` races (where the search stops does not depend on the machine)
+    and, if given, a wall-time cap ``time_budget_s`` [s] (it does); None: no limit."""
     t0 = time.perf_counter()
-    grid = T.optimise(line, lead, rules, space, max_rounds=max_rounds,
-                      time_budget_s=None if time_budget_s is None else DESCENT_SHARE * time_budget_s)
-    deadline = None if time_budget_s is None else t0 + time_budget_s
-    best, evaluations, taken = refine(line, lead, rules, grid.best, deadline)
+    budget = T.Budget.of(max_evaluations, time_budget_s)
+    grid = T.optimise(line, lead, rules, space, max_rounds=max_rounds, budget=budget.share(0, DESCENT_SHARE))
+    best, evaluations, taken = refine(line, lead, rules, grid.best, budget, grid.evaluations)
     history = list(grid.history) + ([best.finish_time_s] if _faster(best, grid.best) else [])
-    return replace(grid, best=best, evaluations=grid.evaluations + evaluations, wall_time_s=time.perf_counter() - t0,
-                   history=history, grid_best=grid.best, refine_moves=taken)
+    total = grid.evaluations + evaluations
+    stopped_by = ("max_evaluations" if max_evaluations is not None and total >= max_evaluations else
+                  "time_budget_s" if budget.deadline is not None and time.perf_counter() > budget.deadline else None)
+    return replace(grid, best=best, evaluations=total, wall_time_s=time.perf_counter() - t0,
+                   history=history, grid_best=grid.best, refine_moves=taken, stopped_by=stopped_by)

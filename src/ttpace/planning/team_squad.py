@@ -24,7 +24,17 @@ below it is possible). Elsewhere no team is screened out.
 
 The screen (:func:`screen`): teams in order of their bound; each is planned until the next
 bound is above the fourth best time found (the chosen team and the next three are exact under
-the search's own time), every team after it is dropped by the bound.
+the search's own budget), every team after it is dropped by the bound.
+
+In chunks (:func:`chunks`, :func:`screen_chunk`, :func:`gather`): the teams in order of their
+bound dealt round-robin into N chunks (each gets good and bad teams), each chunk screened on its
+own (a job each on a cluster), and the best over the chunks taken. This is safe as long as the
+bound is valid (:func:`bound_holds`): a team of the best :data:`KEEP` of all is among the best
+:data:`KEEP` of its own chunk, whose KEEP-th best time is at least the overall KEEP-th, so its
+bound (at most its time) is never above it and no chunk drops it; the gathered best KEEP are
+those of one screen of every team. A team's plan depends only on the team (its search stops at a
+count of races, not at a wall time), so the one-job run (:func:`ttpace.planning.team_files.
+choose_team`) screens the same chunks in turn and gives the same numbers as the chunked one.
 """
 
 from __future__ import annotations
@@ -117,3 +127,26 @@ def screen(teams, bound_of, plan_of, screening=True):
         plan = plan_of(team)
         planned.append((team, plan.best.finish_time_s, bounds[team], plan))
     return sorted(planned, key=lambda p: p[1]), 0
+
+
+def chunks(teams, bounds: dict, n_chunks: int) -> list[list]:
+    """The teams in ``n_chunks`` chunks: in order of their bound (ties in the order of ``teams``)
+    dealt round-robin, chunk k (from 0) the k-th, (k + N)-th... of that order; a chunk may be empty."""
+    order = sorted(teams, key=lambda t: bounds[t])
+    return [order[k::n_chunks] for k in range(n_chunks)]
+
+
+def screen_chunk(chunk, bounds: dict, plan_of):
+    """One chunk screened (:func:`screen`, its teams in the order :func:`chunks` gives them):
+    (rows, each ``{"team", "finish_time_s", "lower_bound_s", "evaluations"}``, best first; the number
+    dropped by the bound)."""
+    planned, dropped = screen(chunk, bounds.get, plan_of)
+    rows = [{"team": list(t), "finish_time_s": float(time_s), "lower_bound_s": float(b),
+             "evaluations": int(plan.evaluations)} for t, time_s, b, plan in planned]
+    return rows, dropped
+
+
+def gather(rows_per_chunk) -> list[dict]:
+    """Every chunk's planned teams, best first (ties: the team that comes first in name order)."""
+    rows = [r for rows in rows_per_chunk for r in rows]
+    return sorted(rows, key=lambda r: (r["finish_time_s"], r["team"]))
