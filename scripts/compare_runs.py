@@ -9,12 +9,12 @@ other JSON, Parquet (data and metadata) and CSV table of the run, a column or ke
 wall time set aside. Not compared: figures and pages (PNG, SVG, PDF, HTML), logs, benchmarks,
 a Markdown table whose CSV twin is compared, and report/index.md, which quotes those tables.
 
-One thing may differ, and is listed apart: a team plan (of results/teams or of the team
-studies, results/team-studies) whose search stopped at its wall-time budget
-(``stopped_by_budget`` in its plan.json, in either run) went as far as the machine's speed
-took it in that time, so a loaded node plans it differently, and so the team study's table of
-that team and course (report/tables/team-study-TEAM-COURSE.csv and .md). The sha256 of a file
-that holds a wall time (a plan's record of its bound) is set aside with the wall time. Exit 1, listing what differs,
+Team plans are compared as every other plan: their search stops at a count of races
+(``team.max_evaluations``, ``team.squad_max_evaluations``), not at a wall time, so a loaded
+node plans them as a free one does (a run that sets the optional wall-time caps
+``team.time_budget_s`` or ``team.squad_time_budget_s`` gives that up, and is reported as
+differing). The sha256 of a file that holds a wall time (a plan's record of its bound) is set
+aside with the wall time. Exit 1, listing what differs,
 when anything else compared differs or a file is in one tree only.
 """
 
@@ -93,25 +93,6 @@ def compared(root: Path) -> set[Path]:
     return out
 
 
-def _stopped(obj) -> bool:
-    if isinstance(obj, dict):
-        return bool(obj.get("stopped_by_budget")) or any(_stopped(v) for v in obj.values())
-    return isinstance(obj, list) and any(_stopped(v) for v in obj)
-
-
-def budget_stopped(root: Path) -> set[Path]:
-    """The folders (relative to ``root``) of the team plans whose search stopped at its wall time,
-    and the team-study tables that quote them."""
-    out = set()
-    for folder in ("teams", "team-studies"):
-        for p in (root / folder).rglob("plan.json") if (root / folder).is_dir() else []:
-            if _stopped(json.loads(p.read_text())):
-                rel = p.parent.relative_to(root)
-                table = Path("report/tables") / f"team-study-{rel.parts[1]}-{rel.parts[2]}"
-                out |= {rel, table.with_suffix(".md"), table.with_suffix(".csv")}
-    return out
-
-
 def main(argv: list[str]) -> int:
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
@@ -124,17 +105,10 @@ def main(argv: list[str]) -> int:
     fa, fb = compared(a), compared(b)
     problems = [f"{rel}: only in {a}" for rel in sorted(fa - fb)] + [f"{rel}: only in {b}" for rel in sorted(fb - fa)]
     problems += [f"{rel}: {why}" for rel in sorted(fa & fb) if (why := differs(a / rel, b / rel, rel))]
-    budgeted = budget_stopped(a) | budget_stopped(b)
-    allowed = [p for p in problems if any(p.startswith((f"{folder}/", f"{folder}:")) for folder in budgeted)]
-    problems = [p for p in problems if p not in allowed]
     plans = sum(1 for rel in fa & fb if rel.parts[0] in PLAN_FOLDERS)
     print(f"compare_runs: {len(fa & fb)} files compared ({plans} of plans), {len(problems)} differ")
     for line in problems:
         print(f"  {line}")
-    if allowed:
-        print(f"compare_runs: {len(allowed)} differ in team plans stopped by their wall-time budget (allowed):")
-        for line in allowed:
-            print(f"  {line}")
     return 1 if problems else 0
 
 

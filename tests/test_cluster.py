@@ -16,7 +16,7 @@ def compare(a, b):
                           capture_output=True, text=True)
 
 
-def tree(root, plan_csv="segment_id,power_w\n0,400\n", wall=1.0, team_stopped=False, team_csv="a\n1\n"):
+def tree(root, plan_csv="segment_id,power_w\n0,400\n", wall=1.0, team_stopped="max_evaluations", team_csv="a\n1\n"):
     (root / "plans/ganna/park").mkdir(parents=True)
     (root / "plans/ganna/park/calm.csv").write_text(plan_csv)
     (root / "plans/ganna/park/calm.json").write_text(json.dumps({"finish_time_s": 600.0, "wall_time_s": wall}))
@@ -27,7 +27,8 @@ def tree(root, plan_csv="segment_id,power_w\n0,400\n", wall=1.0, team_stopped=Fa
     (root / "logs/x.log").write_text(f"took {wall} s\n")
     (root / "teams/six/park").mkdir(parents=True)
     (root / "teams/six/park/plan.csv").write_text(team_csv)
-    (root / "teams/six/park/plan.json").write_text(json.dumps({"search": {"stopped_by_budget": team_stopped}}))
+    (root / "teams/six/park/plan.json").write_text(json.dumps({"search": {"stopped_by": team_stopped,
+                                                                                 "wall_time_s": wall}}))
     return root
 
 
@@ -46,11 +47,16 @@ def test_a_plan_one_byte_off_or_a_file_in_one_run_only_fails(tmp_path):
     assert res.returncode == 1 and "report/tables/extra.csv: only in" in res.stdout
 
 
-def test_a_team_plan_differs_only_when_its_search_stopped_at_its_wall_time(tmp_path):
+def test_a_team_plan_must_be_equal_even_when_its_search_stopped_at_its_budget(tmp_path):
+    """A team search stops at a count of races, the same on any node: a team plan that differs
+    fails however its search stopped (the former wall-time allowance is gone), and one that
+    differs only in its wall time passes."""
     res = compare(tree(tmp_path / "a"), tree(tmp_path / "b", team_csv="a\n2\n"))
     assert res.returncode == 1 and "teams/six/park/plan.csv" in res.stdout
-    res = compare(tree(tmp_path / "c", team_stopped=True), tree(tmp_path / "d", team_csv="a\n2\n"))
-    assert res.returncode == 0 and "stopped by their wall-time budget (allowed)" in res.stdout
+    res = compare(tree(tmp_path / "c", team_stopped="time_budget_s"), tree(tmp_path / "d", team_csv="a\n2\n"))
+    assert res.returncode == 1 and "teams/six/park/plan.csv" in res.stdout
+    res = compare(tree(tmp_path / "e"), tree(tmp_path / "f", wall=7.0))
+    assert res.returncode == 0, res.stdout
 
 
 def test_cluster_estimate_counts_jobs_groups_and_work(tmp_path):
