@@ -445,7 +445,7 @@ def test_a_roster_larger_than_the_team_is_screened_and_reported(fitted, hilly, t
                     "synthetic-rouleur-4]\nsize: 4\ncounted: 3\nmust_finish: [vanderpoel]\n")
     out = tmp_path / "out"
     assert run(["team", "--course", str(course_path), "--team", str(team), "--riders", str(fitted), "-o", str(out),
-                "--max-rounds", "2", "--settings", '{"team": {"squad_time_budget_s": 1}}']) == 0
+                "--max-rounds", "2", "--settings", '{"team": {"squad_max_evaluations": 200}}']) == 0
     summary = json.loads((out / "plan.json").read_text())
     squad = summary["squad"]
     assert squad["teams"] == 4 and squad["planned"] + squad["dropped_by_bound"] == 4  # C(4, 3): vanderpoel stays

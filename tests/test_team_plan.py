@@ -278,7 +278,8 @@ def test_ttpace_team_counted_and_no_drops_replace_the_team_files(fitted, hilly, 
     team = tmp_path / "four.yaml"
     team.write_text(FOUR)
     out = tmp_path / "out"
-    base = ["team", "--course", str(course_path), "--team", str(team), "--riders", str(fitted), "--time-budget-s", "2"]
+    base = ["team", "--course", str(course_path), "--team", str(team), "--riders", str(fitted),
+            "--max-evaluations", "400"]
     assert run([*base, "--counted", "3", "--no-drops", "-o", str(out)]) == 0
     plan = json.loads((out / "plan.json").read_text())
     assert plan["counted"] == 3 and plan["allow_drops"] is False

@@ -148,11 +148,15 @@ def plan(line, lead, rules, space: T.Space, max_rounds=50, max_evaluations=None,
     and, if given, a wall-time cap ``time_budget_s`` [s] (it does); None: no limit."""
     t0 = time.perf_counter()
     budget = T.Budget.of(max_evaluations, time_budget_s)
-    grid = T.optimise(line, lead, rules, space, max_rounds=max_rounds, budget=budget.share(0, DESCENT_SHARE))
+    share = budget.share(0, DESCENT_SHARE)
+    grid = T.optimise(line, lead, rules, space, max_rounds=max_rounds, budget=share)
+    grid_stopped = share.spent(grid.evaluations)  # the grid's descents cut short: the refinement may still converge
     best, evaluations, taken = refine(line, lead, rules, grid.best, budget, grid.evaluations)
     history = list(grid.history) + ([best.finish_time_s] if _faster(best, grid.best) else [])
     total = grid.evaluations + evaluations
-    stopped_by = ("max_evaluations" if max_evaluations is not None and total >= max_evaluations else
-                  "time_budget_s" if budget.deadline is not None and time.perf_counter() > budget.deadline else None)
+    stopped_by = None
+    if grid_stopped or budget.spent(total):
+        timed_out = budget.deadline is not None and time.perf_counter() > budget.deadline
+        stopped_by = "time_budget_s" if timed_out else "max_evaluations"
     return replace(grid, best=best, evaluations=total, wall_time_s=time.perf_counter() - t0,
                    history=history, grid_best=grid.best, refine_moves=taken, stopped_by=stopped_by)

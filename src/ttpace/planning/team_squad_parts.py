@@ -39,9 +39,9 @@ def parse_chunk(text: str) -> tuple[int, int]:
     try:
         k, n = (int(x) for x in text.split("/"))
     except ValueError:
-        raise InputError("--squad-chunk", text, "expected K/N, the K-th of N chunks (e.g. 2/4)") from None
+        raise InputError("--chunk", text, "expected K/N, the K-th of N chunks (e.g. 2/4)") from None
     if not 1 <= k <= n:
-        raise InputError("--squad-chunk", text, f"chunk {k} of {n}: K must be from 1 to N")
+        raise InputError("--chunk", text, f"chunk {k} of {n}: K must be from 1 to N")
     return k, n
 
 
