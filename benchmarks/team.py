@@ -2,7 +2,7 @@
 """The team time trial on a real course: the demo six, and six identical riders against one alone.
 
     python benchmarks/team.py [--shared ../shared/data] [--course tokyo2020-men-itt.gpx]
-                              [--rider ganna] [--budget 45]
+                              [--rider ganna] [--max-evaluations 9000]
 
 Builds the course (``ttpace course``), fits the demo team's riders (``ttpace fit``), then times
 ``ttpace team`` on the shipped demo team (the issue asks under 60 s on Tokyo), and on a team of
@@ -44,7 +44,7 @@ def main(argv=None):
     ap.add_argument("--shared", default=str(REPO.parent / "shared/data"))
     ap.add_argument("--course", default="tokyo2020-men-itt.gpx")
     ap.add_argument("--rider", default="ganna")
-    ap.add_argument("--budget", type=float, default=45.0, help="team.time_budget_s [s]")
+    ap.add_argument("--max-evaluations", type=int, default=9000, help="team.max_evaluations [races]")
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -59,7 +59,7 @@ def main(argv=None):
             shutil.copy(riders / f"{a.rider}.json", riders / f"{c}.json")
         same = tmp / "same-six.yaml"
         same.write_text(f"name: six {a.rider}\nroster: [{', '.join(copies)}]\n")
-        settings = json.dumps({"team": {"time_budget_s": a.budget}})
+        settings = json.dumps({"team": {"max_evaluations": a.max_evaluations}})
         rows = []
         for label, team in (("demo six", REPO / "data/teams/demo-six.yaml"), (f"six {a.rider}", same)):
             out = tmp / label.replace(" ", "-")

@@ -29,8 +29,12 @@ studies:
 # 300 draws per race and model keep the validation job to about a minute per race;
 # the README's intervals come from the full 1,000 of config.yaml.
 validation: {samples: 300}
-# The team plans (workflow/rules/teams.smk) on a shorter search.
-team: {time_budget_s: 10.0, squad_time_budget_s: 2.0}
+# The team plans (workflow/rules/teams.smk) on a shorter search, in races of the line (the
+# same plans on any node, so the SLURM run's equal the local run's): 2,000 a plan and 300 a
+# team of the roster screen, about the 10 s and 1.5 s the former wall-time budgets gave here
+# (the full run's 45 s plan reached 9,178 races on the demo hilly loop), the demo squad's
+# 7 teams screened in 4 chunks.
+team: {max_evaluations: 2000, squad_max_evaluations: 300, squad_chunks: 4}
 # The robust plan (workflow/rules/robust.smk, the sample forecast's 31 members) on 5 draws of
 # missed targets and form, not 20: 155 race days, a job of about half a minute.
 robust: {draws: 5}

@@ -15,7 +15,8 @@ default-resources:
 # small jobs of a kind are packed into group jobs of up to 40 (group-components), each
 # run by one Snakemake inside one SLURM job, so that 2,000 plans are 50 cluster jobs of
 # about seven minutes each (a plan's 5-15 s and the job step's start, one after another).
-# The bounds (30 s to minutes each, one a plan) go ten to a group job. The big jobs
+# The bounds (30 s to minutes each, one a plan) go ten to a group job. A roster screen's
+# chunks (a few teams' searches each, team_squad_chunk) go with the plans. The big jobs
 # (validation races, the convergence study's n, team plans and their variants, robust
 # plans) stay one job each.
 groups:
@@ -24,6 +25,7 @@ groups:
   course: inputs
   fit_rider: inputs
   plan: plans
+  team_squad_chunk: plans
   paper_plan: plans
   race_plan: pages
   robust_race_plan: pages

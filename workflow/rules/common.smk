@@ -5,6 +5,7 @@ import logging
 import sys
 
 from ttpace.base.errors import InputError
+from ttpace.inputs.team import read_team
 from ttpace.pipeline import plan_run, wildcard_pattern
 
 # What the package warns of while the workflow is read (a card left out, a race day found
@@ -41,6 +42,26 @@ def team_riders(wildcards):
     return [f"results/riders/{r}.json" for r in RUN.team_rosters[wildcards.team]]
 
 
+# A team whose roster is larger than its size is screened for its best team in
+# team.squad_chunks chunks, a job each (workflow/rules/teams.smk), gathered by its plan.
+TEAM_SIZES = {t: read_team(f).size for t, f in RUN.team_files.items()}
+
+
+def team_squad_parts(wildcards):
+    if len(RUN.team_rosters[wildcards.team]) <= TEAM_SIZES[wildcards.team]:
+        return []
+    return expand(
+        "results/team-squads/{team}/{course}/chunk{chunk}.json",
+        team=wildcards.team,
+        course=wildcards.course,
+        chunk=range(1, config["team"]["squad_chunks"] + 1),
+    )
+
+
+def squad_parts_option(wildcards, input):
+    return f"--squad-parts {' '.join(input.parts)}" if input.parts else ""
+
+
 def course_file(wildcards):
     return RUN.course_files[wildcards.course]
 
@@ -61,6 +82,7 @@ wildcard_constraints:
     weather=wildcard_pattern(RUN.weather),
     entry=wildcard_pattern(RUN.validation_days),
     n=r"\d+",
+    chunk=r"\d+",
 
 
 def plan_bound(folder, ext):

@@ -3,6 +3,40 @@
 # renamed): plan.csv (a row a pull), plan.json, the one-page plan plan.png and plan.pdf, and a
 # FIT workout per starting rider NAME.workout.fit (who starts is the roster screen's choice
 # when the roster is larger than the team, so the workouts are known only once it has run).
+# That screen runs as team.squad_chunks jobs (team_squad_chunk: each plans its chunk of the
+# roster's teams, dealt round-robin in order of their lower bound) whose parts the plan
+# gathers (the best over the chunks): the same team and plan as one job would make.
+
+
+rule team_squad_chunk:
+    input:
+        course="results/courses/{course}.parquet",
+        segments="results/courses/{course}.segments.csv",
+        team=team_file,
+        riders=team_riders,
+    output:
+        "results/team-squads/{team}/{course}/chunk{chunk}.json",
+    log:
+        "results/logs/team_squad_chunk/{team}/{course}/chunk{chunk}.log",
+    benchmark:
+        "results/benchmarks/team_squad_chunk/{team}/{course}/chunk{chunk}.tsv"
+    conda:
+        "../envs/ttpace.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
+    params:
+        settings=lambda wildcards: settings(
+            "model", "team", weather=RUN.race_plan_weather
+        ),
+        weather=RUN.race_plan_weather,
+        chunks=config["team"]["squad_chunks"],
+    shell:
+        "NUMBA_NUM_THREADS={threads} ttpace step team-squad-chunk --course {input.course}"
+        " --segments {input.segments} --team {input.team} --riders results/riders"
+        " --settings '{params.settings}' --weather {params.weather}"
+        " --chunk {wildcards.chunk}/{params.chunks} -o {output} > {log} 2>&1"
 
 
 rule team_plan:
@@ -11,6 +45,7 @@ rule team_plan:
         segments="results/courses/{course}.segments.csv",
         team=team_file,
         riders=team_riders,
+        parts=team_squad_parts,
     output:
         plan=directory("results/teams/{team}/{course}"),
     log:
@@ -28,10 +63,11 @@ rule team_plan:
             "model", "team", weather=RUN.race_plan_weather
         ),
         weather=RUN.race_plan_weather,
+        parts=squad_parts_option,
     shell:
         "ttpace team --course {input.course} --segments {input.segments} --team {input.team}"
         " --riders results/riders --settings '{params.settings}' --weather {params.weather}"
-        " -o {output.plan} > {log} 2>&1"
+        " {params.parts} -o {output.plan} > {log} 2>&1"
 
 
 # The report's team studies (team.studies): each team on each course planned again with one
