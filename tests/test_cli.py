@@ -24,7 +24,7 @@ USER_COMMANDS = ["course", "fit", "mmp", "aero", "optimize", "team", "bound", "s
                  "validate"]
 PIPELINE_STEPS = ["riders-report", "study", "plot-strategies", "plot-plan-vs-curve", "laps", "convergence",
                   "convergence-gather", "race-plan", "rider-assumptions", "validation-gather", "studies-tables",
-                  "robust-report", "plans-table", "team-study", "report-index"]
+                  "robust-report", "plans-table", "team-squad-chunk", "team-study", "report-index"]
 
 
 def _subcommands(parser):
@@ -93,7 +93,7 @@ def test_a_config_option_is_its_field(parser, action, option, key):
     elif default is not None:
         assert convert(_shown(default)) == (list(default) if isinstance(default, tuple) else default)
         assert type(convert(_shown(default))) is type(list(default) if isinstance(default, tuple) else default)
-    elif key == "bound.grid_m":  # a number, null by default
+    elif key in ("bound.grid_m", "team.time_budget_s", "team.squad_time_budget_s"):  # a number, null by default
         assert convert("1.5") == 1.5
     else:  # power_w, stretch_m: a list of numbers, null by default
         assert convert("1.5,2.5") == [1.5, 2.5]
@@ -128,6 +128,8 @@ def _sample(default, key):
         return [300.0, 400.0]
     if key == "bound.grid_m":
         return 50.0
+    if key in ("team.time_budget_s", "team.squad_time_budget_s"):  # a wall-time cap, off (null) by default
+        return 30.0
     if key == "optimizer.tree.k":
         return 5
     if key == "robust.objective":  # a pattern, not any text: deterministic, expected or pNN
