@@ -186,6 +186,15 @@ def _bad_parts(tmp_path, parts):
     (tmp_path / "three.json").write_text(json.dumps(three))
     (tmp_path / "broken.json").write_text('{"kind": "ttpace roster')
     (tmp_path / "plan.json").write_text('{"finish_time_s": 1}')
+    row = json.loads(p2.read_text())
+    row["planned"][0].pop("lower_bound_s")
+    (tmp_path / "row.json").write_text(json.dumps(row))
+    names = json.loads(p2.read_text())
+    names["planned"][0]["team"] = "ganna"
+    (tmp_path / "names.json").write_text(json.dumps(names))
+    beyond = json.loads(p2.read_text())
+    beyond["chunk"] = 5
+    (tmp_path / "beyond.json").write_text(json.dumps(beyond))
     return [
         ([p1], str(p1), "chunk 2 of 2 is not among the parts"),
         ([p1, p1], str(p1), "chunk 1 of 2 is"),
@@ -194,6 +203,9 @@ def _bad_parts(tmp_path, parts):
         ([tmp_path / "broken.json"], "broken.json", "not a roster screen's part"),
         ([tmp_path / "plan.json"], "plan.json", "not a roster screen's part"),
         ([tmp_path / "missing.json"], "missing.json", "No such file"),
+        ([p1, tmp_path / "row.json"], "row.json: planned[0]", "needs team, finish_time_s, lower_bound_s"),
+        ([p1, tmp_path / "names.json"], "names.json: planned[0].team", "a list of riders' names"),
+        ([p1, tmp_path / "beyond.json"], "beyond.json: chunk", "chunk 5 of 2"),
     ]
 
 

@@ -63,10 +63,31 @@ def read_part(path) -> dict:
     missing = [k for k in PART_KEYS if k not in part]
     if missing:
         raise InputError(path, missing[0], "missing: not a whole roster screen's part")
-    for row in part["planned"]:
-        row["finish_time_s"] = math.inf if row.get("finish_time_s") is None else float(row["finish_time_s"])
+    for key in ("chunk", "chunks", "teams", "dropped_by_bound"):
+        if not isinstance(part[key], int) or isinstance(part[key], bool) or part[key] < 0:
+            raise InputError(path, key, f"{part[key]!r}: a whole number expected")
+    if not 1 <= part["chunk"] <= part["chunks"]:
+        raise InputError(path, "chunk", f"chunk {part['chunk']} of {part['chunks']}: from 1 to the count of chunks")
+    if not isinstance(part["planned"], list):
+        raise InputError(path, "planned", "a list of the teams planned expected")
+    for k, row in enumerate(part["planned"]):
+        _check_row(path, k, row)
+        row["finish_time_s"] = math.inf if row["finish_time_s"] is None else float(row["finish_time_s"])
     part["path"] = str(path)
     return part
+
+
+def _check_row(path, k, row) -> None:
+    """A planned team of a part: its riders' names, its time (null: none within the curves), bound and races."""
+    place = f"planned[{k}]"
+    if not isinstance(row, dict) or not all(x in row for x in ("team", "finish_time_s", "lower_bound_s",
+                                                                 "evaluations")):
+        raise InputError(path, place, "a team planned needs team, finish_time_s, lower_bound_s and evaluations")
+    if not isinstance(row["team"], list) or not all(isinstance(n, str) for n in row["team"]):
+        raise InputError(path, f"{place}.team", "a list of riders' names expected")
+    numbers = [row["lower_bound_s"]] + ([] if row["finish_time_s"] is None else [row["finish_time_s"]])
+    if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in numbers):
+        raise InputError(path, place, "finish_time_s and lower_bound_s must be numbers (the time null: no plan)")
 
 
 def check_parts(parts: list[dict], key: str) -> int:
