@@ -69,6 +69,8 @@ class RunPlan:
     #: Team name -> team file (``team.teams_dir``); its roster's riders -> cards to fit.
     team_files: dict = field(default_factory=dict)
     team_rosters: dict = field(default_factory=dict)
+    #: Team name -> its size (a roster larger than it is screened for the best team).
+    team_sizes: dict = field(default_factory=dict)
     fit_cards: dict = field(default_factory=dict)
 
     # ------------------------------------------------------------ settings
@@ -209,11 +211,18 @@ class RunPlan:
         (workflow/rules/teams.smk: plan.csv, plan.json, plan.png, plan.pdf, the FIT workouts)."""
         return [f"results/teams/{t}/{c}" for t in self.team_files for c in self.race_plan_courses()]
 
+    def is_screened(self, team: str) -> bool:
+        """Whether the team's roster is larger than its size (its starters are the screen's)."""
+        return len(self.team_rosters[team]) > self.team_sizes[team]
+
     def team_study_files(self) -> list[str]:
-        """The report's team studies (``team.studies``): a figure and a table per team and course."""
+        """The report's team studies (``team.studies``): a figure and a table per team and course,
+        for the teams whose roster is the team: each variant of a screened roster would screen it
+        again in its own job (three quarters of a squad's cost, some 40 CPU-minutes of the
+        shipped run), and a study of other starters is not one of a rule's effect."""
         if not self.config["team"].get("studies", True):
             return []
-        return [f"results/report/{kind}/team-study-{t}-{c}.{ext}" for t in self.team_files
+        return [f"results/report/{kind}/team-study-{t}-{c}.{ext}" for t in self.team_files if not self.is_screened(t)
                 for c in self.race_plan_courses() for kind, ext in (("figures", "png"), ("tables", "md"))]
 
     @property
@@ -358,7 +367,7 @@ def plan_run(config: dict, environ=None) -> RunPlan:
     if unknown:
         raise InputError("config", "bound.weathers", f"{unknown[0]} is not a weather of the run (its weathers: "
                          f"{', '.join(weather)})")
-    team_files, rosters, fit_cards = _teams(resolved, found_riders)
+    team_files, rosters, sizes, fit_cards = _teams(resolved, found_riders)
     return RunPlan(
         config=resolved, course_files=course_files, courses=courses, rider_cards=rider_cards, riders=riders,
         all_rider_cards=list(found_riders.values()), weather=weather, shared_data=shared_data,
@@ -366,12 +375,12 @@ def plan_run(config: dict, environ=None) -> RunPlan:
         convergence_rider=resolved["studies"]["convergence"]["rider"], race_days=race_days,
         validation_days={entry: day for entry, day in race_days.items()
                          if day.course in course_files and day.rider in rider_cards},
-        team_files=team_files, team_rosters=rosters, fit_cards=fit_cards)
+        team_files=team_files, team_rosters=rosters, team_sizes=sizes, fit_cards=fit_cards)
 
 
 def _teams(config, found_riders):
-    """(team -> file, team -> roster, rider -> card of every roster rider) of ``team.teams_dir``,
-    each team file checked; a team whose riders have no card in riders_dir or team.riders_dir is
+    """(team -> file, team -> roster, team -> size, rider -> card of every roster rider) of
+    ``team.teams_dir``, each team file checked; a team whose riders have no card in riders_dir or team.riders_dir is
     left out with a warning (the shipped demo team, when riders_dir is another folder)."""
     team_cfg = config["team"]
     folder = team_cfg["teams_dir"]
@@ -380,9 +389,10 @@ def _teams(config, found_riders):
     files = _select(found, team_cfg["teams"], "team.teams")
     team_riders = discover_riders(team_cfg["riders_dir"]) if os.path.isdir(team_cfg["riders_dir"]) else {}
     cards = {**found_riders, **team_riders}
-    rosters = {}
+    rosters, sizes = {}, {}
     for name, path in list(files.items()):
-        roster = list(read_team(path).roster)  # a slip of the file itself: one line, as any input's
+        team = read_team(path)  # a slip of the file itself: one line, as any input's
+        roster = list(team.roster)
         missing = [r for r in roster if r not in cards]
         if missing:  # like a card without its curve: said, and the team left out (riders_dir may be another)
             log.warning("%s: left out of the run: rider %s has no card in %s or %s", path, missing[0],
@@ -390,9 +400,10 @@ def _teams(config, found_riders):
             del files[name]
             continue
         rosters[name] = roster
+        sizes[name] = team.size
     needed = {r for roster in rosters.values() for r in roster}
     _read_cards({r: cards[r] for r in needed if r in team_riders})
-    return files, rosters, {r: cards[r] for r in sorted(needed)}
+    return files, rosters, sizes, {r: cards[r] for r in sorted(needed)}
 
 
 def _select(found: dict, wanted, what: str) -> dict:

@@ -5,7 +5,6 @@ import logging
 import sys
 
 from ttpace.base.errors import InputError
-from ttpace.inputs.team import read_team
 from ttpace.pipeline import plan_run, wildcard_pattern
 
 # What the package warns of while the workflow is read (a card left out, a race day found
@@ -44,11 +43,8 @@ def team_riders(wildcards):
 
 # A team whose roster is larger than its size is screened for its best team in
 # team.squad_chunks chunks, a job each (workflow/rules/teams.smk), gathered by its plan.
-TEAM_SIZES = {t: read_team(f).size for t, f in RUN.team_files.items()}
-
-
 def team_squad_parts(wildcards):
-    if len(RUN.team_rosters[wildcards.team]) <= TEAM_SIZES[wildcards.team]:
+    if not RUN.is_screened(wildcards.team):
         return []
     return expand(
         "results/team-squads/{team}/{course}/chunk{chunk}.json",
