@@ -233,8 +233,8 @@ def draw(inputs: list[Uncertain], n: int, rng: np.random.Generator) -> pd.DataFr
 RIDES = ("fastest-multiple", "cp-scaled")
 #: The multiple's bracket [-] (a draw's rider 30 % weaker or 40 % stronger than the nominal is
 #: far outside any prior) and its search: three rounds of 63 races, one simulator call each,
-#: each zooming on the fastest and its two neighbours: 1.7e-4 of the power after two, where the
-#: time is flat (first order) in the multiple.
+#: each zooming on the fastest and its two neighbours (steps of 0.011, 3.7e-4, then 1.2e-5 of
+#: the multiple), where the time is flat (first order) in the multiple.
 MULTIPLE_BRACKET = (0.7, 1.4)
 _MULTIPLE_ROUNDS, _MULTIPLE_PER_ROUND = 3, 63
 
