@@ -55,8 +55,17 @@ optimizer:
 # plan records its gap to it). grid_m: intervals of about 100 m, corners on their 10 m cells;
 # null: one interval a 10 m grid cell. The race-plan weather only: a bound takes 20-45 s on a
 # demo course alone, 72 of them (every weather, both models) added 25-50 min to this run;
-# weathers: null bounds every plan.
-bound: {grid_m: 100.0, tol: 1.0e-8, max_iter: 3000, courses: null, weathers: [calm]}
+# weathers: null bounds every plan, a list those weathers' plans.
+# study: the report's measure of what the discrete problem leaves on the road (the DP alone
+# at nested numbers of levels, any power a segment on nested equal segmentations, each against
+# the race's bound; README, "The continuous bound").
+bound:
+  grid_m: 100.0
+  tol: 1.0e-8
+  max_iter: 3000
+  courses: null
+  weathers: race-plan
+  study: {rider: ganna, course: demo-hilly-loop, segment_counts: [5, 10, 20, 40, 80], level_counts: [3, 5, 9, 17]}
 
 # The paper's analyses (wind grid, random winds, rain, missed targets, strategies,
 # convergence) are reproduced with the paper's fatigue model; race plans, head-unit
@@ -92,6 +101,9 @@ validation:
   samples: 1000
   seed: 2229048
   reoptimise_check: 3
+  # each draw rides the nominal plan's targets times the multiple it finishes soonest with
+  # (cp-scaled: times its CP over the nominal CP, the rule before 2026-12-25)
+  ride: fastest-multiple
   paper_model: {physics: paper, fatigue: paper}
 
 # The team time trial (`ttpace team`, README "The team time trial"): the drafting table

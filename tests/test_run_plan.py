@@ -219,8 +219,10 @@ def test_bound_weathers_naming_a_weather_not_in_the_run_is_refused(run_dir):
 
 
 @pytest.mark.parametrize(("bound", "expected"), [
-    ({}, {("demo-park-loop", "calm"), ("demo-park-loop", "windy"), ("flat", "calm")}),
+    ({"weathers": None}, {("demo-park-loop", "calm"), ("demo-park-loop", "windy"), ("flat", "calm")}),
+    ({}, {("demo-park-loop", "calm"), ("flat", "calm")}),  # race-plan: the report's weather, calm
     ({"weathers": ["calm"]}, {("demo-park-loop", "calm"), ("flat", "calm")}),
+    ({"weathers": ["windy"]}, {("demo-park-loop", "windy")}),
     ({"courses": ["flat"], "weathers": ["windy"]}, set()),
     ({"courses": ["demo-park-loop"], "weathers": ["calm", "windy"]},
      {("demo-park-loop", "calm"), ("demo-park-loop", "windy")}),
@@ -241,4 +243,5 @@ def test_the_bound_study_runs_where_its_rider_and_course_are_and_its_race_is_bou
     assert run.bound_study_inputs()["bound"] == "results/bounds/ganna/demo-park-loop/calm.json"
     assert plan_run(small_config(), NO_SHARED).bound_study_files() == []  # demo-hilly-loop: not in the run
     assert plan_run(small_config(bound={"study": study, "weathers": ["windy"]}), NO_SHARED).bound_study_files() == []
+    assert plan_run(small_config(bound={"study": study, "weathers": None}), NO_SHARED).bound_study_files() == files
     assert plan_run(small_config(bound={"study": {**study, "rider": "x"}}), NO_SHARED).bound_study_files() == []

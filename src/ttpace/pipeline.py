@@ -122,13 +122,15 @@ class RunPlan:
 
     def bounded(self, course: str, weather: str) -> bool:
         """Whether the plans of ``course`` in ``weather`` get their bound (bound.courses and
-        bound.weathers): not on a course only the convergence study brings in (its Tokyo bound
-        would take longer than the rest of the run), nor in a forecast's weather (the bound has
-        no time-varying weather, and refuses it)."""
+        bound.weathers, whose ``race-plan`` is the report's race-plan weather): not on a course
+        only the convergence study brings in (its Tokyo bound would take longer than the rest of
+        the run), nor in a forecast's weather (the bound has no time-varying weather, and refuses
+        it)."""
         spec = self.config["bound"]
+        weathers = [self.race_plan_weather] if spec["weathers"] == "race-plan" else spec["weathers"]
         return (course in self.courses and not self.forecast_file(weather)
                 and (spec["courses"] is None or course in spec["courses"])
-                and (spec["weathers"] is None or weather in spec["weathers"]))
+                and (weathers is None or weather in weathers))
 
     def forecast_file(self, weather: str) -> list[str]:
         """The forecast file a weather scenario races, as a job's input ([] for constant weather)."""
@@ -363,7 +365,8 @@ def plan_run(config: dict, environ=None) -> RunPlan:
     _warn_of_entries_found_nowhere(resolved, race_days, found_riders, {**found_courses, **shared_courses},
                                    shared_data, race_results)
     weather = _select(resolved["weather"], resolved["weathers"], "weathers")
-    unknown = [w for w in resolved["bound"]["weathers"] or [] if w not in weather]
+    bounded_weathers = resolved["bound"]["weathers"]
+    unknown = [w for w in bounded_weathers if w not in weather] if isinstance(bounded_weathers, list) else []
     if unknown:
         raise InputError("config", "bound.weathers", f"{unknown[0]} is not a weather of the run (its weathers: "
                          f"{', '.join(weather)})")

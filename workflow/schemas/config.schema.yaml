@@ -46,10 +46,13 @@ $defs:
         - items:
             type: string
           type: array
+        - const: race-plan
+          type: string
         - type: 'null'
-        default: null
-        description: 'The weathers whose plans the pipeline bounds; null: every weather of the run (a
-          forecast''s never: the bound''s air is steady).'
+        default: race-plan
+        description: 'The weathers whose plans the pipeline bounds: race-plan, the report''s race-plan
+          weather only (a bound takes a plan''s time or more); a list of them; null: every weather of
+          the run (a forecast''s never: the bound''s air is steady).'
         title: Weathers
       study:
         $ref: '#/$defs/BoundStudyConfig'

@@ -211,8 +211,10 @@ class BoundConfig(_Section):
                           "never a number.")
     courses: list[str] | None = Field(None, description="The courses whose plans the pipeline bounds; null: "
                                       "every course of the run (a bound costs a plan's time or more).")
-    weathers: list[str] | None = Field(None, description="The weathers whose plans the pipeline bounds; null: "
-                                       "every weather of the run (a forecast's never: the bound's air is steady).")
+    weathers: list[str] | Literal["race-plan"] | None = Field(
+        "race-plan", description="The weathers whose plans the pipeline bounds: race-plan, the report's race-plan "
+        "weather only (a bound takes a plan's time or more); a list of them; null: every weather of the run (a "
+        "forecast's never: the bound's air is steady).")
     study: BoundStudyConfig = Field(default_factory=BoundStudyConfig)
 
 
