@@ -61,9 +61,11 @@ def plan_against_bound(course: pd.DataFrame, plan: pd.DataFrame, trace: pd.DataF
     ax_e.plot(course["distance_m"] / 1000.0, course["elevation_m"], color="0.3", lw=1)
     ax_e.set_ylabel("elevation [m]")
     ax_p.plot(*_steps(profile["start_m"], profile["end_m"], profile["power_w"]), color="tab:orange", lw=1,
-              label="the bound's profile (continuous, per ~100 m)")
+              label="the bound's profile (a power a collocation interval)")
+    # Merged targets (optimizer.targets) keep their segments: count the targets, not the rows.
+    targets = 1 + int(np.count_nonzero(np.diff(plan["power_w"].to_numpy(float))))
     ax_p.plot(*_steps(plan["start_m"], plan["end_m"], plan["power_w"]), color="tab:blue", lw=2,
-              label=f"the segment plan ({len(plan)} targets)")
+              label=f"the segment plan ({targets} targets on {len(plan)} segments)")
     ax_p.set_ylabel("power [W]")
     ax_p.legend(fontsize=9, loc="upper right")
     ax_p.grid(alpha=0.3)
