@@ -20,11 +20,10 @@ import time
 import numpy as np
 import pandas as pd
 
-from ttpace.inputs.course import read_course
 from ttpace.inputs.segments import SEGMENT_COLUMNS
 from ttpace.params.config import OptimizerConfig
 from ttpace.planning.optimize import dynamic_programming, power_levels
-from ttpace.planning.plans import make_plan, race_model
+from ttpace.planning.plans import make_plan
 
 
 def equal_segments(course: pd.DataFrame, count: int) -> pd.DataFrame:
@@ -48,19 +47,18 @@ def _row(what, segmentation, segments, levels, time_s, bound_s, wall_s):
             "gap_to_bound_pct": 100.0 * (time_s - bound_s) / bound_s, "wall_time_s": wall_s}
 
 
-def gap_by_segments_and_levels(course_path, rider_path, card_path, segments_path, params, opt: OptimizerConfig,
-                               bound_s: float, segment_counts, level_counts) -> pd.DataFrame:
+def gap_by_segments_and_levels(own, opt: OptimizerConfig, bound_s: float, segment_counts,
+                               level_counts) -> pd.DataFrame:
     """One row per optimiser, segmentation and number of levels: the segments, the plan's time
     [s], its gap to ``bound_s`` [s] and [% of the bound], the optimiser's wall time [s].
-    ``optimiser``: ``dp`` (the discrete optimum at ``levels`` levels) or ``dp+refine`` (any
-    power per segment; ``levels`` the configured count it started from). ``segmentation``: the
-    course's own segments (``course``, from ``segments_path``) or ``equal N``."""
+    ``own``: the race's model on the course's own segments. ``optimiser``: ``dp`` (the discrete
+    optimum at ``levels`` levels) or ``dp+refine`` (any power per segment; ``levels`` the
+    configured count it started from). ``segmentation``: the course's own segments (``course``)
+    or ``equal N``."""
     # The optimiser's plans as it makes them: merging targets the head unit cannot tell apart
     # (optimizer.targets) is for the rider, and would blur the segments' count.
     opt = opt.model_copy(update={"targets": opt.targets.model_copy(update={"merge": False})})
-    course, _ = read_course(course_path)
-    own = race_model(course_path, rider_path, card_path, segments_path, params)
-    models = [("course", own)] + [(f"equal {int(n)}", own.with_segments(equal_segments(course, n)))
+    models = [("course", own)] + [(f"equal {int(n)}", own.with_segments(equal_segments(own.course, n)))
                                   for n in segment_counts]
     rows = []
     for name, model in models:

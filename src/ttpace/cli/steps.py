@@ -199,7 +199,6 @@ def bound_study(args):
 
     from ttpace.analysis.bound_study import gap_by_segments_and_levels
     from ttpace.base.tables import write_csv_md
-    from ttpace.inputs.course import read_course
     from ttpace.outputs import bound_figures, plots
     from ttpace.planning.bound_gap import read_bound_for, read_bound_profile
     from ttpace.planning.plans import race_model
@@ -215,16 +214,17 @@ def bound_study(args):
     model = race_model(args.course, args.rider, args.rider_card, inputs["--segments"], params)
     bound = read_bound_for(args.bound, model, {"course": args.course, "rider": args.rider,
                                                "rider_card": args.rider_card})
+    # Every input read and both figures drawn before any file is written: a bad profile or
+    # trace leaves nothing half-written.
+    plan, trace_df, profile = pd.read_csv(args.plan), pd.read_parquet(trace), read_bound_profile(args.bound)
     study = cfg.bound.study
-    df = gap_by_segments_and_levels(args.course, args.rider, args.rider_card, inputs["--segments"], params,
-                                    cfg.optimizer,
-                                    float(bound["finish_time_s"]), study.segment_counts, study.level_counts)
+    df = gap_by_segments_and_levels(model, cfg.optimizer, float(bound["finish_time_s"]), study.segment_counts,
+                                    study.level_counts)
+    gap_figure = bound_figures.gap_by_segments_and_levels(df, args.name)
+    profile_figure = bound_figures.plan_against_bound(model.course, plan, trace_df, profile, args.name)
     write_csv_md(df, Path(args.table))
-    plots.save(bound_figures.gap_by_segments_and_levels(df, args.name), Path(args.figure))
-    plan = pd.read_csv(args.plan)
-    course, _ = read_course(args.course)
-    plots.save(bound_figures.plan_against_bound(course, plan, pd.read_parquet(trace), read_bound_profile(args.bound),
-                                                args.name), Path(args.profile_figure))
+    plots.save(gap_figure, Path(args.figure))
+    plots.save(profile_figure, Path(args.profile_figure))
 
 
 def team_study(args):
