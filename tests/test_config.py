@@ -10,7 +10,7 @@ from conftest import REPO
 from ttpace.base.errors import InputError
 from ttpace.cli.main import build_parser
 from ttpace.params import config as C
-from ttpace.planning.plans import check_config
+from ttpace.params.run_settings import check_config
 
 SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
 

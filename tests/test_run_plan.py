@@ -245,3 +245,18 @@ def test_the_bound_study_runs_where_its_rider_and_course_are_and_its_race_is_bou
     assert plan_run(small_config(bound={"study": study, "weathers": ["windy"]}), NO_SHARED).bound_study_files() == []
     assert plan_run(small_config(bound={"study": study, "weathers": None}), NO_SHARED).bound_study_files() == files
     assert plan_run(small_config(bound={"study": {**study, "rider": "x"}}), NO_SHARED).bound_study_files() == []
+
+
+def test_reading_the_workflow_imports_no_simulator():
+    """Snakemake reads the workflow (common.smk: ttpace.pipeline) before any job and, on a cluster,
+    again inside every job (the SLURM plugin starts one Snakemake per job of a group job): the
+    simulator's numba, scipy and the figures' matplotlib cost a second there per job, so the run
+    plan imports none of them. In a fresh interpreter, as a job starts."""
+    import subprocess
+    import sys
+
+    heavy = ("numba", "scipy", "matplotlib", "ttpace.model.race_model", "ttpace.analysis.studies")
+    code = ("import sys, ttpace.pipeline; "
+            f"print(' '.join(m for m in {heavy!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", f"reading the workflow imports {out.stdout.strip()}"

@@ -199,6 +199,7 @@ def test_the_study_registry_names_each_kind_once_with_its_config_keys():
     random streams (a kind inserted before another would change that one's draws), and every
     config key it names is a key of the studies section."""
     from ttpace.params.config import StudiesConfig
+    from ttpace.params.study_kinds import CONVERGENCE_CONFIG_KEYS
 
     assert list(studies.STUDIES) == ["wind-grid", "random-winds", "rain", "missed-targets"]
     assert studies.KINDS == tuple(studies.STUDIES)
@@ -206,7 +207,7 @@ def test_the_study_registry_names_each_kind_once_with_its_config_keys():
         assert study.name == name and study.description
         assert set(study.config_keys) <= set(StudiesConfig.model_fields), name
         assert study.table_suffix in (".parquet", ".csv")
-    assert set(studies.CONVERGENCE_CONFIG_KEYS) <= set(StudiesConfig.model_fields)
+    assert set(CONVERGENCE_CONFIG_KEYS) <= set(StudiesConfig.model_fields)
     assert [k for k, s in studies.STUDIES.items() if not s.draws_figure] == ["rain"]
     assert [k for k, s in studies.STUDIES.items() if s.needs_headings] == ["wind-grid", "random-winds"]
     # The streams: one per kind, from the seed, each kind's the same whatever else runs.

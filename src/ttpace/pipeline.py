@@ -20,13 +20,13 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 from ttpace.analysis.race_inputs import check_entry_rider, read_race_days
-from ttpace.analysis.studies import CONVERGENCE_CONFIG_KEYS, STUDIES
 from ttpace.base.errors import InputError
 from ttpace.inputs.course import discover_courses
 from ttpace.inputs.rider import discover_riders, read_card, read_mmp
 from ttpace.inputs.team import read_team
 from ttpace.params.config import load as load_config
-from ttpace.planning.plans import check_config
+from ttpace.params.run_settings import check_config
+from ttpace.params.study_kinds import CONVERGENCE_CONFIG_KEYS, STUDY_KINDS
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 COURSE_FIGURE_KINDS = ("3d", "radius", "segments")
 FIGURE_FORMATS = ("png", "svg")
 #: The studies drawn per rider and course on the report's index (rain is a table only).
-DRAWN_STUDIES = tuple(k for k, study in STUDIES.items() if study.draws_figure)
+DRAWN_STUDIES = tuple(k for k, study in STUDY_KINDS.items() if study.draws_figure)
 #: The report's tables of the whole run (Markdown, each with a CSV beside it).
 RUN_TABLES = ("rider-models", "plans", "rain", "missed-targets", "random-winds", "validation", "rider-assumptions")
 
@@ -85,13 +85,13 @@ class RunPlan:
         With ``weather``, only that scenario: editing another leaves the job's params
         (and so the job) unchanged. With ``paper``, the model's fatigue is that of the
         paper-reproduction studies (studies.fatigue). With ``study``, only that study's keys
-        of the studies section (:data:`ttpace.analysis.studies.STUDIES`, ``convergence``):
+        of the studies section (:data:`ttpace.params.study_kinds.STUDY_KINDS`, ``convergence``):
         each study job got the whole section, and editing one study reran them all.
         """
         config = self.config
         out = {s: config[s] for s in sections}
         if study is not None:
-            keys = CONVERGENCE_CONFIG_KEYS if study == "convergence" else STUDIES[study].config_keys
+            keys = CONVERGENCE_CONFIG_KEYS if study == "convergence" else STUDY_KINDS[study].config_keys
             out["studies"] = {k: config["studies"][k] for k in keys}
         if paper:
             out["model"] = {**config["model"], "fatigue": config["studies"]["fatigue"]}
@@ -170,7 +170,7 @@ class RunPlan:
                 for r, c, w in self.plan_combinations()]
 
     def study_files(self) -> list[str]:
-        return [f"results/studies/{r}/{c}/{k}.json" for r in self.riders for c in self.courses for k in STUDIES]
+        return [f"results/studies/{r}/{c}/{k}.json" for r in self.riders for c in self.courses for k in STUDY_KINDS]
 
     def strategy_figures(self) -> list[str]:
         return [f"results/report/figures/strategy-{c}-{w}.png" for c in self.courses for w in self.weathers_for(c)]

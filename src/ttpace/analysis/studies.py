@@ -9,9 +9,8 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import get_args
 
 import numpy as np
 import pandas as pd
@@ -19,7 +18,8 @@ import pandas as pd
 from ttpace.base.errors import InputError
 from ttpace.inputs.course import read_course
 from ttpace.model.race_model import RaceModel, load_model
-from ttpace.params.config import RANDOM_WIND_MAX_SPEED_MPS, StudyKind
+from ttpace.params.config import RANDOM_WIND_MAX_SPEED_MPS
+from ttpace.params.study_kinds import STUDY_KINDS, StudyKindInfo
 from ttpace.planning.optimize import optimise, power_levels
 from ttpace.planning.plan_files import check_plan_on_course, plan_place, read_plan
 
@@ -215,24 +215,13 @@ class StudyRun:
 
 
 @dataclass(frozen=True)
-class Study:
-    """One kind of ``ttpace step study`` (an entry of :data:`STUDIES`).
+class Study(StudyKindInfo):
+    """One kind of ``ttpace step study`` (an entry of :data:`STUDIES`): its
+    :class:`~ttpace.params.study_kinds.StudyKindInfo`, and ``runs(run: StudyRun, out: dict)``,
+    which races the plans and puts the table, its metadata and the figure into ``out`` (and its
+    numbers into ``run.summary``)."""
 
-    ``runs(run: StudyRun, out: dict)`` races the plans and puts the table, its metadata and
-    the figure into ``out`` (and its numbers into ``run.summary``); ``table_suffix`` is the
-    table's format (``.parquet`` or ``.csv``); ``draws_figure`` whether the study draws one
-    (``--figure``); ``config_keys`` the keys of the config's ``studies`` section it reads (the
-    workflow hands each study job only these, so that editing one study reruns no other);
-    ``needs_headings``: a wind study, which a course without headings (an elevation profile)
-    cannot have."""
-
-    name: str
-    runs: Callable
-    table_suffix: str
-    draws_figure: bool
-    config_keys: tuple[str, ...]
-    needs_headings: bool
-    description: str
+    runs: Callable | None = None
 
 
 def _wind_grid_study(run: StudyRun, out: dict):
@@ -275,24 +264,13 @@ def _calm_missed_targets_study(run: StudyRun, out: dict):
                           run.name, run.meta)
 
 
-#: Every kind of ``ttpace step study``, in the order of their random streams (each draws from its own
-#: stream of the seed, :func:`study_rng`: a new kind goes last, or every study's draws change).
-#: The command's choices and the workflow's study rules and targets are these.
-STUDIES: dict[str, Study] = {s.name: s for s in (
-    Study("wind-grid", _wind_grid_study, ".parquet", True, ("seed", "wind_grid"), True,
-          "the plans raced in every wind of a grid of speeds and directions"),
-    Study("random-winds", _random_winds_study, ".parquet", True, ("seed", "random_winds"), True,
-          "the plans raced in random winds"),
-    Study("rain", _rain_study, ".csv", False, ("seed",), False,
-          "plans for dry and wet roads raced on both"),
-    Study("missed-targets", _calm_missed_targets_study, ".parquet", True, ("seed", "missed_targets"), False,
-          "the plan raced missing each target by a random fraction"),
-)}
+_RUNS = {"wind-grid": _wind_grid_study, "random-winds": _random_winds_study, "rain": _rain_study,
+         "missed-targets": _calm_missed_targets_study}
+#: Every kind of ``ttpace step study``, in the order of their random streams
+#: (:data:`~ttpace.params.study_kinds.STUDY_KINDS`), with how each runs.
+STUDIES: dict[str, Study] = {name: Study(**{f.name: getattr(info, f.name) for f in fields(info)}, runs=_RUNS[name])
+                             for name, info in STUDY_KINDS.items()}
 KINDS = tuple(STUDIES)
-if KINDS != get_args(StudyKind):  # the CLI's choices and the config's names are StudyKind's
-    raise ImportError(f"the study registry {KINDS} is not ttpace.params.config.StudyKind {get_args(StudyKind)}")
-#: The keys of the studies section the convergence study (``ttpace step convergence``) reads.
-CONVERGENCE_CONFIG_KEYS = ("convergence",)
 
 
 def study_rng(seed: int, kind: str) -> np.random.Generator:

@@ -78,7 +78,7 @@ def _load_model(args, params):
 
 
 def run_params(args, cfg, forecast_ok=False):
-    from ttpace.planning.plans import model_params
+    from ttpace.params.run_settings import model_params
 
     settings = getattr(args, "settings", None)
     source = cfgmod.settings_source(settings) if settings else "config"  # where a bad parameter is

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.spatial import cKDTree
 
 from ttpace.inputs.segment_cuts import segment_boundaries
 
@@ -82,6 +81,10 @@ _ROAD_CHECK_EVERY = 5
 
 def _on_same_road(xy, lo: int, hi: int, ref_lo: int, ref_hi: int, tolerance_m: float) -> bool:
     """Whether the path's grid points lo..hi are all within ``tolerance_m`` of points ref_lo..ref_hi."""
+    # Imported here, not with the module: scipy.spatial costs a third of a second to import and
+    # only a lap course's gridding needs it, while every job that reads a course imports this.
+    from scipy.spatial import cKDTree
+
     points = xy[np.unique(np.r_[np.arange(lo, hi, _ROAD_CHECK_EVERY), hi])]
     gap, _ = cKDTree(xy[ref_lo:ref_hi + 1]).query(points, distance_upper_bound=tolerance_m)
     return bool(np.isfinite(gap).all())

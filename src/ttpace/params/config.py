@@ -13,7 +13,7 @@ from these models and so agree by construction:
 
 Model parameters (``model.overrides``) are not listed here: they are
 :class:`ttpace.params.model_params.ModelParams`, and the plan stage checks them
-(:func:`ttpace.planning.plans.check_config`) when the pipeline starts.
+(:func:`ttpace.params.run_settings.check_config`) when the pipeline starts.
 """
 
 from __future__ import annotations
@@ -253,7 +253,7 @@ class ConvergenceConfig(_Section):
 
 
 #: The kinds of ``ttpace step study``, in the order of their random streams: the registry
-#: :data:`ttpace.analysis.studies.STUDIES` holds one study a name, checked on import; the CLI's
+#: :data:`ttpace.params.study_kinds.STUDY_KINDS` holds one study a name, checked on import; the CLI's
 #: choices read this (its --help does not import the studies' numba and pandas).
 StudyKind = Literal["wind-grid", "random-winds", "rain", "missed-targets"]
 

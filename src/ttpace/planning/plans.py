@@ -1,4 +1,5 @@
-"""Plan making: the model settings of a run, making a plan, and racing one.
+"""Plan making: the weather of a run's plan, making a plan, and racing one (the model settings of
+a run are :mod:`ttpace.params.run_settings`).
 
 The files a plan is written to and read from are :mod:`ttpace.planning.plan_files`; the
 report's tables of plans (one row a plan, one row a lap) :mod:`ttpace.planning.plan_tables`.
@@ -20,7 +21,8 @@ from ttpace.inputs.segments import check_segments
 from ttpace.model.kernel import C_H, C_K
 from ttpace.model.race_model import RaceModel, load_model, summary
 from ttpace.params.config import Config, OptimizerConfig, WeatherScenario
-from ttpace.params.model_params import ModelParams, check_power_w, params_record, parse_params
+from ttpace.params.model_params import ModelParams, check_power_w, params_record
+from ttpace.params.run_settings import model_params
 from ttpace.planning.feasibility import plan_checks
 from ttpace.planning.optimize import optimise, plan_table, power_levels, time_lost_in_corners_s
 from ttpace.planning.plan_files import (
@@ -32,29 +34,6 @@ from ttpace.planning.plan_files import (
 )
 
 # -------------------------------------------------------- model settings
-
-
-def model_params(cfg: Config, weather: str | None = None, pairs=(), where="--param",
-                 source="config", forecast_ok=False) -> ModelParams:
-    """ModelParams of a run: the model section, its overrides, one weather scenario, then ``--param`` pairs.
-
-    ``source`` names where ``cfg`` came from in a message (the ``--settings`` file). A scenario
-    with a forecast gives its parameters without wind, air or rain (the forecast's model gives
-    those: :func:`scenario_forecast`); ``forecast_ok`` False refuses one, for a command that
-    would race it in calm air."""
-    m = cfg.model
-    base = parse_params({"physics": m.physics, "fatigue": m.fatigue}, where=f"{source}: model")
-    base = parse_params(dict(m.overrides), base, where=f"{source}: model.overrides")
-    if weather is not None:
-        if weather not in cfg.weather:
-            raise InputError("--weather", weather, f"not a weather scenario (known: {', '.join(cfg.weather)})")
-        w = cfg.weather[weather]
-        if w.forecast is not None and not forecast_ok:
-            raise InputError("--weather", weather, "races a forecast, which this command does not (it would race "
-                             "calm air): use a scenario of constant weather")
-        base = parse_params(w.model_dump(exclude_none=True, exclude={"forecast", "start", "courses"}), base,
-                            where=f"{source}: weather.{weather}")
-    return parse_params(list(pairs), base, where=where)
 
 
 def weather_name(cfg: Config, weather: str | None, params: ModelParams) -> str | None:
@@ -78,13 +57,6 @@ def scenario_forecast(cfg: Config, weather: str | None, forecast=None, start=Non
         return str(forecast), str(start)
     w = cfg.weather.get(weather) if weather is not None else None
     return (w.forecast, w.start) if w is not None and w.forecast is not None else (None, None)
-
-
-def check_config(cfg: Config):
-    """Everything about a config that the plan stage would find wrong, found before any job runs."""
-    for weather in cfg.weather:
-        model_params(cfg, weather, forecast_ok=True)
-    parse_params(dict(cfg.validation.paper_model), where="config: validation.paper_model")
 
 
 # ---------------------------------------------------------- making plans
