@@ -114,6 +114,7 @@ team:
   teams_dir: data/teams
   riders_dir: data/teams/riders
   teams: []
+  courses: null  # every course of the run that gets a race plan
   drafting: data/drafting.csv
   gap: nominal
   drift_back_mps: 2.0

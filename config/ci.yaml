@@ -33,9 +33,11 @@ validation: {samples: 300}
 # same plans on any node, so the SLURM run's equal the local run's): 2,000 a plan and 300 a
 # team of the roster screen, about the 10 s and 1.5 s the former wall-time budgets gave here
 # (the full run's 45 s plan reached 9,178 races on the demo hilly loop), the demo squad's
-# 7 teams screened in 4 chunks. The demo squad adds 30 jobs to the run (12 chunks, 3 plans,
-# 12 variants, each of which screens its 7 teams in one job, 3 studies): 183 in all.
-team: {max_evaluations: 2000, squad_max_evaluations: 300, squad_chunks: 4}
+# 7 teams screened in 4 chunks. On the demo hilly loop only (its climb, hairpins and every heading
+# of wind: the hardest of the three for a line): the team rules run on the real courses in the
+# tests and the full run, and on all three here they were 39 of the run's 173 jobs and 288 s of its
+# 911 s of job time (a full CI run's benchmarks), paid twice (CI runs the pipeline again on SLURM).
+team: {max_evaluations: 2000, squad_max_evaluations: 300, squad_chunks: 4, courses: [demo-hilly-loop]}
 # The robust plan (workflow/rules/robust.smk, the sample forecast's 31 members) on 5 draws of
 # missed targets and form, not 20: 155 race days, a job of about half a minute.
 robust: {draws: 5}

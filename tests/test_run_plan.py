@@ -206,6 +206,16 @@ def test_a_team_file_dropped_in_adds_its_plans_on_every_course(run_dir, caplog):
     assert run.riders == ["ganna"] and sorted(run.fit_cards) == ["ganna", "ganna2", "synthetic-rouleur-1", "x"]
     assert run.rider_curve("synthetic-rouleur-1") == "teams/riders/synthetic-rouleur-1.mmp.csv"
     assert plan_run(small_config(), NO_SHARED).team_plan_files() == []  # no team folder: no team plans
+    # team.courses narrows the team plans, their pages and studies (not the riders' plans) to its courses
+    team = {"teams_dir": "teams", "riders_dir": "teams/riders", "courses": ["flat"]}
+    narrowed = plan_run(small_config(team=team, riders=["ganna"]), NO_SHARED)
+    assert narrowed.team_plan_files() == ["results/teams/duo/flat"]
+    assert {f for f in narrowed.all_targets() if "team-" in f} == {
+        "results/report/race-plans/team-plan-duo-flat.html", "results/report/figures/team-study-duo-flat.png",
+        "results/report/tables/team-study-duo-flat.md"}
+    assert narrowed.race_plan_courses() == ["demo-park-loop", "flat"]
+    with pytest.raises(InputError, match="team.courses: nowhere is not a course of the run"):
+        plan_run(small_config(team={**team, "courses": ["nowhere"]}, riders=["ganna"]), NO_SHARED)
 
 
 def test_bound_courses_naming_a_course_not_in_the_run_is_refused(run_dir):

@@ -194,7 +194,7 @@ class RunPlan:
         return ([f"results/report/race-plans/race-plan-{r}-{c}.html" for r in self.riders
                  for c in self.race_plan_courses()]
                 + [f"results/report/race-plans/team-plan-{t}-{c}.html" for t in self.team_files
-                   for c in self.race_plan_courses()])
+                   for c in self.team_courses()])
 
     def warning_sources(self) -> tuple[list[str], list[str]]:
         """(plan JSONs, fitted riders) whose warnings the run's end and the report's front page
@@ -208,10 +208,15 @@ class RunPlan:
         kinds = ["workout"] if self.is_profile_course(course) else ["workout", "course"]
         return [f"results/plans/{rider}/{course}/{self.race_plan_weather}.{kind}.fit" for kind in kinds]
 
+    def team_courses(self) -> list[str]:
+        """The courses the teams are planned on: those of ``team.courses`` (null: all) that get a race plan."""
+        named = self.config["team"].get("courses")
+        return [c for c in self.race_plan_courses() if named is None or c in named]
+
     def team_plan_files(self) -> list[str]:
-        """The plan folder of every team on every course the race-plan weather can be planned on
+        """The plan folder of every team on every course of :meth:`team_courses`
         (workflow/rules/teams.smk: plan.csv, plan.json, plan.png, plan.pdf, the FIT workouts)."""
-        return [f"results/teams/{t}/{c}" for t in self.team_files for c in self.race_plan_courses()]
+        return [f"results/teams/{t}/{c}" for t in self.team_files for c in self.team_courses()]
 
     def is_screened(self, team: str) -> bool:
         """Whether the team's roster is larger than its size (its starters are the screen's)."""
@@ -225,7 +230,7 @@ class RunPlan:
         if not self.config["team"].get("studies", True):
             return []
         return [f"results/report/{kind}/team-study-{t}-{c}.{ext}" for t in self.team_files if not self.is_screened(t)
-                for c in self.race_plan_courses() for kind, ext in (("figures", "png"), ("tables", "md"))]
+                for c in self.team_courses() for kind, ext in (("figures", "png"), ("tables", "md"))]
 
     @property
     def robust_weather(self) -> str:
@@ -344,10 +349,11 @@ def plan_run(config: dict, environ=None) -> RunPlan:
     if not course_files:
         raise InputError(", ".join(resolved["tracks_dirs"]), "", "no course (NAME.gpx or NAME.profile.csv)")
     courses, riders = list(course_files), list(rider_cards)
-    unknown = [c for c in resolved["bound"]["courses"] or [] if c not in course_files]
-    if unknown:  # a slip would leave the plans silently without their gap
-        raise InputError("config", "bound.courses", f"{unknown[0]} is not a course of the run (its courses: "
-                         f"{', '.join(courses)})")
+    for key, section in (("bound.courses", resolved["bound"]), ("team.courses", resolved["team"])):
+        unknown = [c for c in section["courses"] or [] if c not in course_files]
+        if unknown:  # a slip would leave the plans silently without their gap, or the teams unplanned
+            raise InputError("config", key, f"{unknown[0]} is not a course of the run (its courses: "
+                             f"{', '.join(courses)})")
     shared_data = environ.get("TTPACE_SHARED_DATA") or resolved["shared_data"]
     shared_courses = discover_courses([os.path.join(shared_data, "courses")])
     convergence_course = _convergence_course(resolved, found_courses, found_riders, course_files, shared_courses,

@@ -601,6 +601,17 @@ $defs:
           type: string
         title: Teams
         type: array
+      courses:
+        anyOf:
+        - items:
+            type: string
+          type: array
+        - type: 'null'
+        default: null
+        description: 'The courses the pipeline plans the teams on (in the race-plan weather); null: every
+          course of the run that gets a race plan. A team plan, its roster screen and its studies cost
+          some minutes a course.'
+        title: Courses
       drafting:
         default: data/drafting.csv
         description: 'The drafting table: drag fraction of the solo CdA by position for lines of 1 to

@@ -26,6 +26,9 @@ class TeamConfig(_Section):
     riders_dir: str = Field("data/teams/riders", description="Folder of riders only teams ride (cards NAME.yaml "
                             "with curves NAME.mmp.csv, as in riders_dir), fitted for the teams' plans only.")
     teams: list[str] = Field([], description="Team names to run; empty runs every team found.")
+    courses: list[str] | None = Field(None, description="The courses the pipeline plans the teams on (in the "
+                                      "race-plan weather); null: every course of the run that gets a race plan. "
+                                      "A team plan, its roster screen and its studies cost some minutes a course.")
     drafting: str = Field("data/drafting.csv", description="The drafting table: drag fraction of the solo CdA by "
                           "position for lines of 1 to 8 riders at each wheel gap, with sources.")
     gap: Literal["nominal", "range_low", "range_high"] = Field(
