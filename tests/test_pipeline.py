@@ -34,6 +34,9 @@ studies:
   random_winds: 200
   missed_targets: {races: 50}
   convergence: {rider: ganna, course: none, fallback_course: demo-park-loop, n: [5, 10]}
+# The bounds (every calm plan's and paper plan's) on a coarser grid: at the default 100 m they were
+# a quarter of these runs' job time (114 s of 432 s); tests/test_bound.py checks them at any grid.
+bound: {grid_m: 250.0}
 robust:
   members: 4
   draws: 2

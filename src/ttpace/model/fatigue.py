@@ -87,7 +87,6 @@ Sports Physiol. Perform. 13(6), 724-728.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import elementwise
 
 from ttpace.model.power_models import TCPMAX_S, omni_pd_power, omni_pd_time_to_exhaustion
 from ttpace.params.quantities import FATIGUE_MODELS
@@ -131,6 +130,10 @@ def curve_time_to_exhaustion_s(power_w, rider: dict):
         lo = np.full(target.shape, np.log(1e-9))
         # Far enough out that the A term takes the curve below any power asked for.
         hi = np.full(target.shape, np.log(TCPMAX_S) + (cp + wp / TCPMAX_S - min(target.min(), 0.0)) / a + 1.0)
+        # Imported here: scipy.optimize costs a quarter of a second to import, and every command that
+        # simulates imports this module, while only an inverse of the curve needs the root finder.
+        from scipy.optimize import elementwise
+
         res = elementwise.find_root(excess, (lo, hi), args=(target,),
                                     tolerances=dict(xatol=0.0, xrtol=4 * np.finfo(float).eps, fatol=0.0, frtol=0.0))
         t = np.where(excess(lo, target) < 0, 0.0, np.exp(res.x))
