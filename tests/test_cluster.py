@@ -69,10 +69,16 @@ def test_cluster_estimate_counts_jobs_groups_and_work(tmp_path):
             f = tmp_path / "bench" / rule / f"{i}.tsv"
             f.parent.mkdir(parents=True, exist_ok=True)
             f.write_text(f"s\th:m:s\n{s}\t0:00:01\n")
-    out = subprocess.run([sys.executable, str(REPO / "scripts/cluster_estimate.py"), str(dry), str(tmp_path / "bench"),
-                          "--nodes", "1", "--cores-per-node", "4", "--overhead-s", "10"],
-                         capture_output=True, text=True, check=True).stdout
+    def estimate(job_overhead_s):
+        return subprocess.run([sys.executable, str(REPO / "scripts/cluster_estimate.py"), str(dry),
+                               str(tmp_path / "bench"), "--nodes", "1", "--cores-per-node", "4", "--overhead-s", "10",
+                               "--job-overhead-s", str(job_overhead_s)], capture_output=True, text=True,
+                              check=True).stdout
+
+    out = estimate(0)
     # 80 plans at their median 5 s and one 100 s validation: 500 s of work; 2 group jobs and one
     # alone at 10 s each; on 4 cores (500 + 30) / 4 = 132.5 s = 2.2 min, above the longest job.
     assert "cluster jobs: 3 (2 group jobs: plans 2; 1 jobs alone)" in out
     assert "work: 500 s" in out and "2.2 min" in out
+    # Each of the 81 jobs' own Snakemake at 2 s: (500 + 162 + 30) / 4 = 173 s = 2.9 min.
+    assert "2.9 min" in estimate(2)
