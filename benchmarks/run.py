@@ -19,10 +19,15 @@ import sys
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
+from numba.core import codegen
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+from reference_kernel import ReferenceKernel  # noqa: E402
 
 from ttpace.inputs.course import CourseSettings, build_course  # noqa: E402
 from ttpace.inputs.rider import read_card  # noqa: E402
@@ -39,6 +44,39 @@ def best_of(fn, repeat=3):
         out = fn()
         times.append(time.perf_counter() - t0)
     return min(times), out
+
+
+#: Rounds of the full model against the reference kernel, each one race of the batch by each, in turn.
+ROUNDS = 7
+
+
+def alternate(full, reference, rounds):
+    """Batches per second of ``full`` and ``reference`` run in turn (A B A B ...), and each round's
+    ratio full / reference: both see the same load, so the ratio holds where the rates do not."""
+    a, b = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        full()
+        t1 = time.perf_counter()
+        reference()
+        t2 = time.perf_counter()
+        a.append(1.0 / (t1 - t0))
+        b.append(1.0 / (t2 - t1))
+    return a, b, [x / y for x, y in zip(a, b)]
+
+
+def cpu_features():
+    """What numba compiles the kernels for: 'AVX-512' or 'no AVX-512' as its features say.
+
+    ``NUMBA_CPU_NAME=haswell`` alone does not emulate an AVX2 machine on an AVX-512 one: numba
+    still passes the host's features (``+avx512f``...) to LLVM, which then emits 512-bit code
+    for the haswell name. ``NUMBA_CPU_FEATURES=""`` beside it leaves the name's own features."""
+    features = numba.config.CPU_FEATURES
+    if features is None:
+        features = codegen.get_host_cpu_features()
+    if features == "":
+        return f"{numba.config.CPU_NAME}'s own (no AVX-512)" if numba.config.CPU_NAME else "generic"
+    return "AVX-512" if "+avx512f" in features.split(",") else "no AVX-512"
 
 
 def course_file(shared):
@@ -65,19 +103,44 @@ def race_model(shared, min_segment_m=600.0, path_smoothing_m=None, **params):
     return RaceModel(course, segs, rider, p, card), rider, f
 
 
-def bench_simulator(shared, rows):
+def simulator_batch(shared):
+    """The benchmark's model (Tokyo, realistic, wind 5 m/s, curve fatigue) and its 10,000 strategies
+    from 10 levels; returns (model, rider, course file, strategies, the generator that drew them)."""
     model, rider, f = race_model(shared, wind_speed_mps=5.0, wind_from_deg=200.0)
     rng = np.random.default_rng(1)
     levels = np.linspace(0.8, 1.35, 10) * rider["cp_w"]
-    n = 10_000
-    p = rng.choice(levels, size=(n, model.n_segments))
+    p = rng.choice(levels, size=(10_000, model.n_segments))
+    return model, rider, f, p, rng
+
+
+def bench_kernel(shared, rows):
+    """The full model against the reference kernel, in turn in this process (issue 38)."""
+    model, _, f, p, _ = simulator_batch(shared)
+    n = p.shape[0]
     model.simulate(p[:8])  # compile
-    dt, res = best_of(lambda: model.simulate(p))
+    reference = ReferenceKernel(model)
+    reference.finish_times_s(p[:8])
+    full, ref, ratio = alternate(lambda: model.simulate(p), lambda: reference.finish_times_s(p), ROUNDS)
     cells = model.cell_seg.size
+    load = os.getloadavg()
     rows.append(("simulator, full model", f"{f.name}, {model.n_segments} segments, {cells} cells, n = {n:,}, "
                  "realistic (inertia, apparent wind, coasting, corners + braking), wind, curve fatigue, "
-                 "powers from 10 levels", f"{n / dt:,.0f} races/s",
-                 f"{n * cells / dt:.2e} cell updates/s; target 100,000 races/s"))
+                 f"powers from 10 levels; {ROUNDS} rounds alternated with the reference kernel",
+                 f"{n * np.median(full):,.0f} races/s", f"{n * min(full):,.0f}-{n * max(full):,.0f}; "
+                 f"{n * cells * np.median(full):.2e} cell updates/s; target 100,000 races/s"))
+    rows.append(("reference kernel (benchmarks/reference_kernel.py)", "the paper's step, blocked, same course, "
+                 "batch and rates, in turn with the full model", f"{n * np.median(ref):,.0f} races/s",
+                 f"{n * min(ref):,.0f}-{n * max(ref):,.0f}"))
+    rows.append(("full model / reference kernel", f"median of the {ROUNDS} rounds' ratios; load average "
+                 f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; numba threads {numba.get_num_threads()}, "
+                 f"CPU {numba.config.CPU_NAME or 'host'}, features {cpu_features()}", f"{np.median(ratio):.3f}",
+                 f"{min(ratio):.3f}-{max(ratio):.3f}; target 0.4"))
+
+
+def bench_simulator(shared, rows):
+    bench_kernel(shared, rows)
+    model, rider, f, p, rng = simulator_batch(shared)
+    n = p.shape[0]
     race_model_module.SHARED_OPENING_MIN_BATCH, min_batch = n + 1, race_model_module.SHARED_OPENING_MIN_BATCH
     try:
         dt, _ = best_of(lambda: model.simulate(p))
@@ -228,7 +291,8 @@ def memory_child(shared):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--shared", default=os.environ.get("TTPACE_SHARED_DATA", str(REPO.parent / "shared" / "data")))
-    ap.add_argument("--only", default="course,simulator,optimizer,terms,validation")
+    ap.add_argument("--only", default="course,simulator,optimizer,terms,validation",
+                    help="also kernel: only the full model against the reference kernel (part of simulator)")
     ap.add_argument("--radius-figure", default=None, help="write the before/after radius figure here")
     ap.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -244,6 +308,8 @@ def main():
         bench_course(args.shared, rows)
     if "simulator" in only:
         bench_simulator(args.shared, rows)
+    elif "kernel" in only:
+        bench_kernel(args.shared, rows)
     if "optimizer" in only:
         bench_optimizer(args.shared, rows)
     if "validation" in only:
