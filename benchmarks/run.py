@@ -298,6 +298,11 @@ def main():
     args = ap.parse_args()
     if args.memory_child:
         return memory_child(args.shared)
+    if numba.config.CPU_NAME and cpu_features() == "AVX-512":
+        # Measured here (issue 38): the kernels' machine code then uses zmm registers and masks.
+        print(f"benchmarks: NUMBA_CPU_NAME={numba.config.CPU_NAME} without NUMBA_CPU_FEATURES keeps this host's "
+              "AVX-512 features: not an AVX2 machine's code (add NUMBA_CPU_FEATURES= for the name's own)",
+              file=sys.stderr)
     if course_file(args.shared).parent == REPO / "data" / "tracks":
         # Said, not only named in each row: the flat demo course (no climbs, no coasting) races faster.
         print(f"benchmarks: no {Path(args.shared) / 'courses' / 'tokyo2020-men-itt.gpx'}: every row races the "
