@@ -121,6 +121,8 @@ def bench_kernel(shared, rows):
     reference = ReferenceKernel(model)
     reference.finish_times_s(p[:8])
     full, ref, ratio = alternate(lambda: model.simulate(p), lambda: reference.finish_times_s(p), ROUNDS)
+    # The same course raced by both (its simpler physics a little faster): the reference races the real work.
+    finish = (model.simulate(p).finish_time_s.mean(), reference.finish_times_s(p).mean())
     cells = model.cell_seg.size
     load = os.getloadavg()
     rows.append(("simulator, full model", f"{f.name}, {model.n_segments} segments, {cells} cells, n = {n:,}, "
@@ -130,7 +132,8 @@ def bench_kernel(shared, rows):
                  f"{n * cells * np.median(full):.2e} cell updates/s; target 100,000 races/s"))
     rows.append(("reference kernel (benchmarks/reference_kernel.py)", "the paper's step, blocked, same course, "
                  "batch and rates, in turn with the full model", f"{n * np.median(ref):,.0f} races/s",
-                 f"{n * min(ref):,.0f}-{n * max(ref):,.0f}"))
+                 f"{n * min(ref):,.0f}-{n * max(ref):,.0f}; mean finish {finish[1]:.1f} s (full model "
+                 f"{finish[0]:.1f} s)"))
     rows.append(("full model / reference kernel", f"median of the {ROUNDS} rounds' ratios; load average "
                  f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; numba threads {numba.get_num_threads()}, "
                  f"CPU {numba.config.CPU_NAME or 'host'}, features {cpu_features()}", f"{np.median(ratio):.3f}",

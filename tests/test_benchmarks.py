@@ -1,6 +1,7 @@
 """benchmarks/run.py builds its courses with the settings it says (no timings are checked here)."""
 
 import importlib.util
+import math
 
 import numpy as np
 from conftest import REPO
@@ -67,3 +68,40 @@ def test_speed_bounds_step_is_the_kernels_step():
                                                                   tol)]) == 0
         got = (float(state[0][0]), state[2][0], state[3][0], state[4][0])
         np.testing.assert_allclose(got, (v1, dt, e1, w), rtol=rel, err_msg=str(real))
+
+
+def test_reference_kernel_races_the_papers_ode():
+    """benchmarks/reference_kernel.py (issue 38's yardstick) races the paper's equation of motion:
+    constant power on a constant grade, against scipy's solve_ivp of ``m v dv/ds = P - k v² - F_gr``,
+    ``dt/ds = 1/v``, and its energy as ``dE/dt = r_c`` sums it exactly while E > 0.
+
+    Tolerance 2e-5: one explicit midpoint step a 10 m cell, whose global error on this smooth ride
+    from 8 m/s to the equilibrium speed (9.76 m/s) measured 6.1e-6 of the time (3.5e-13 of the end
+    speed, reached); 2e-5 leaves a factor of 3, and a wrong term is far outside it (the grade's force
+    halved moves the time by 16 %)."""
+    import sys
+
+    from scipy.integrate import solve_ivp
+
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from reference_kernel import _race
+
+    from ttpace.model.kernel import C_FGR, C_H, C_K, N_COLS
+
+    mass, power, k, grade = 80.0, 400.0, 0.15, 0.03
+    fgr = mass * 9.80665 * (math.sin(math.atan(grade)) + 0.004 * math.cos(math.atan(grade)))
+    n_cells, h, rc = 500, 10.0, -1e-4
+    cells = np.zeros((n_cells, N_COLS))
+    cells[:, C_H], cells[:, C_K], cells[:, C_FGR] = h, k, fgr
+    power_w = np.full((1, 3), power)
+    v, t, e = np.full(3, 8.0), np.zeros(3), np.ones(3)
+    _race(cells, np.zeros(n_cells, dtype=np.int64), power_w, np.full((1, 3), rc), np.zeros((1, 3)), v, t, e,
+          1.0 / mass, 1e9, 0.5, 2)
+
+    def rhs(_, y):
+        return [(power / y[0] - k * y[0] ** 2 - fgr) / (mass * y[0]), 1.0 / y[0]]
+
+    ref = solve_ivp(rhs, (0.0, n_cells * h), [8.0, 0.0], method="DOP853", rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(t, ref.y[1, -1], rtol=2e-5)
+    np.testing.assert_allclose(v, ref.y[0, -1], rtol=2e-5)
+    np.testing.assert_allclose(e, 1.0 + rc * t, rtol=1e-12)  # sums of dt times a constant rate
