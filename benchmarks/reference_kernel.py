@@ -11,7 +11,8 @@ midpoint (RK2) step in road distance with its time by Simpson's rule on 1/v, the
 kernel's own fast step, so the ratio measures what the full model adds (its terms and its
 error control), not a cheaper integrator. Fatigue: ``dE/dt = r_c + r_l (1 - E)`` with the
 model's rates for each strategy's power, E clamped to [0, 1], at most the exhausted power
-at E = 0. The speed never goes below the stall speed. Blocks of strategies as
+at E = 0. The speed never goes below the stall speed; the race starts rolling
+(:data:`ROLLING_START_MPS`). Blocks of strategies as
 :func:`ttpace.model.race_loop.block_size` gives, one thread's blocks after another's
 (``prange``), each block's state in local arrays so that the loop over strategies vectorises.
 """
@@ -70,6 +71,13 @@ def _race(cells, cell_seg, power, rc, rl, v, t, e, inv_m, p_exh, v_stall, block)
         e[j0:j0 + m] = le
 
 
+#: The reference's start [m/s]. Without an adaptive step it cannot take the standing start (1 m/s)
+#: in a 10 m cell: the first step's midpoint overshoots to some 26 m/s, whose drag throws the end
+#: speed to the stall clamp, and the rider crawls on from there (a mean finish of 29,800 s on the
+#: Tokyo batch). Rolling at 10 m/s it races the course (its mean finish near the full model's).
+ROLLING_START_MPS = 10.0
+
+
 class ReferenceKernel:
     """The reference kernel on a :class:`ttpace.model.race_model.RaceModel`'s course and rider."""
 
@@ -79,7 +87,7 @@ class ReferenceKernel:
         self.inv_m = 1.0 / model.resolved.moving_mass_kg  # the paper: no wheel inertia
         self.p_exh = float(model.exhausted_power_w)
         self.v_stall = float(model.params.stall_speed_mps)
-        self.v_start = float(model.params.start_speed_mps)
+        self.v_start = ROLLING_START_MPS
         self.rates = model.rates
 
     def finish_times_s(self, power_w):
