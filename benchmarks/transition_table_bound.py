@@ -15,6 +15,9 @@ coasting), where the table is easy to fill exactly (the step itself from each no
 - error: the finishing times of the table kernel against the reference kernel's (the step the
   table was filled from), so the error is the interpolation's alone.
 
+As compiled by numba 0.68 (LLVM 22), on AVX2 and AVX-512 alike, the table loop stays scalar (no
+gathers in its machine code): it measures a scalar table against the vectorised paper step.
+
 An upper bound on what the full model would gain: its tables would be filled by its own
 integrator (a few hundred strategies a cell, a second or so a course), but its
 race loop would also handle what a table of one speed cannot: the energy running out inside a
@@ -63,27 +66,30 @@ def fill_tables(cells, levels_w, inv_m, v_stall, nodes):
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _table_block(v_out, dt_of, cell_seg, level, above_exhausted, rc, rl, j0, lv, lt, le, inv_dv):
-    """One block over every cell; the tables' last level is the exhausted power, raced at E = 0
-    where the level is above it (as the reference kernel caps the power)."""
+def _table_block(v_out, dt_of, cell_seg, offset, offset_exhausted, rc, rl, j0, lv, lt, le, inv_dv, x_last):
+    """One block over every cell. The tables are flat, (cells, levels x nodes), and each strategy's
+    level is its offset into a row (``offset``, and ``offset_exhausted`` at E = 0: the exhausted
+    power's table, the last, for a level above it), so the loop is loads at computed indices and
+    arithmetic, which LLVM vectorises (with gathers) or not as its cost model for the CPU says.
+    ``x_last``: the highest node position a speed is clamped to, just under the last node (so that
+    the interval's upper node is in the level's row)."""
     m = lv.size
-    last = v_out.shape[2] - 2
-    exhausted_level = v_out.shape[1] - 1
     for c in range(cell_seg.size):
         s = cell_seg[c]
-        ls = level[s, j0:j0 + m]
+        ofs = offset[s, j0:j0 + m]
+        ofx = offset_exhausted[s, j0:j0 + m]
         rcs = rc[s, j0:j0 + m]
         rls = rl[s, j0:j0 + m]
         vt = v_out[c]
         tt = dt_of[c]
         for j in range(m):
-            x = (lv[j] - V_LO_MPS) * inv_dv
-            i = min(max(int(x), 0), last)
+            x = min(max((lv[j] - V_LO_MPS) * inv_dv, 0.0), x_last)
+            i = int(x)
             f = x - i
             e0 = le[j]
-            lvl = exhausted_level if e0 <= 0.0 and above_exhausted[ls[j]] else ls[j]
-            v0, v1 = vt[lvl, i], vt[lvl, i + 1]
-            t0, t1 = tt[lvl, i], tt[lvl, i + 1]
+            k = (ofx[j] if e0 <= 0.0 else ofs[j]) + i
+            v0, v1 = vt[k], vt[k + 1]
+            t0, t1 = tt[k], tt[k + 1]
             dt = t0 + f * (t1 - t0)
             r_c = max(rcs[j], 0.0) if e0 <= 0.0 else rcs[j]
             lv[j] = v0 + f * (v1 - v0)
@@ -92,13 +98,13 @@ def _table_block(v_out, dt_of, cell_seg, level, above_exhausted, rc, rl, j0, lv,
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def _table_race(v_out, dt_of, cell_seg, level, above_exhausted, rc, rl, v, t, e, inv_dv, block):
+def _table_race(v_out, dt_of, cell_seg, offset, offset_exhausted, rc, rl, v, t, e, inv_dv, x_last, block):
     n = v.size
     for b in numba.prange((n + block - 1) // block):
         j0 = b * block
         m = min(n, j0 + block) - j0
         lv, lt, le = v[j0:j0 + m].copy(), t[j0:j0 + m].copy(), e[j0:j0 + m].copy()
-        _table_block(v_out, dt_of, cell_seg, level, above_exhausted, rc, rl, j0, lv, lt, le, inv_dv)
+        _table_block(v_out, dt_of, cell_seg, offset, offset_exhausted, rc, rl, j0, lv, lt, le, inv_dv, x_last)
         v[j0:j0 + m] = lv
         t[j0:j0 + m] = lt
         e[j0:j0 + m] = le
@@ -114,7 +120,8 @@ def main(argv=None):
     levels_w, level = np.unique(p, return_inverse=True)
     above_exhausted = levels_w > ref.p_exh  # these ride the exhausted power at E = 0: one more table, the last
     levels_w = np.append(levels_w, ref.p_exh)
-    level = np.ascontiguousarray(level.reshape(p.shape).T.astype(np.int64))
+    level = level.reshape(p.shape).T.astype(np.int64)
+    exhausted_level = np.where(above_exhausted[level], levels_w.size - 1, level)
     n = p.shape[0]
     block = block_size(n, numba.get_num_threads())
     t_ref = ref.finish_times_s(p)
@@ -123,13 +130,17 @@ def main(argv=None):
     print("| nodes | table kernel races/s | reference races/s | table / reference | finish vs reference: "
           "worst, mean |\n| --- | --- | --- | --- | --- |")
     for nodes in (int(x) for x in args.nodes.split(",")):
-        v_out, dt_of = fill_tables(ref.cells, levels_w, ref.inv_m, ref.v_stall, nodes)
+        v_out, dt_of = (a.reshape(a.shape[0], -1) for a in fill_tables(ref.cells, levels_w, ref.inv_m, ref.v_stall,
+                                                                          nodes))
         inv_dv = (nodes - 1) / (V_HI_MPS - V_LO_MPS)
+        offset, offset_exhausted = (np.ascontiguousarray(lv * nodes) for lv in (level, exhausted_level))
+        x_last = (nodes - 1) * (1.0 - 1e-12)
 
-        def table(v_out=v_out, dt_of=dt_of, inv_dv=inv_dv):
+        def table(v_out=v_out, dt_of=dt_of, inv_dv=inv_dv, offset=offset, offset_exhausted=offset_exhausted,
+                  x_last=x_last):
             rc, rl = (np.ascontiguousarray(r) for r in model.rates(np.ascontiguousarray(p.T)))  # as the reference
             v, t, e = np.full(n, ref.v_start), np.zeros(n), np.ones(n)
-            _table_race(v_out, dt_of, ref.cell_seg, level, above_exhausted, rc, rl, v, t, e, inv_dv, block)
+            _table_race(v_out, dt_of, ref.cell_seg, offset, offset_exhausted, rc, rl, v, t, e, inv_dv, x_last, block)
             return t
 
         err = np.abs(table() / t_ref - 1.0)
