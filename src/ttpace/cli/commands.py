@@ -111,6 +111,8 @@ COMMANDS = [
                 option("--wind-speed-mps", type=float, default=0.0, help="wind speed (default: calm air)"),
                 option("--wind-from-deg", type=float, help="direction the wind blows from [deg clockwise from "
                        "north]; needed with --wind-speed-mps"),
+                option("--crr", type=float, help="fix C_rr to a known tyre's value instead of measuring it (default: "
+                       "measured, or bounded by a prior where the stretch cannot tell it from CdA)"),
                 option("--json", action="store_true", help="print one JSON object"),
             ]),
 

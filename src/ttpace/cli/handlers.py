@@ -171,7 +171,8 @@ def aero(args):
     check_paths({"ride": args.ride, "--rider-card": args.rider_card},
                 {"--figure": figure and output_path(figure, ".png"),
                  "--figure (SVG)": figure and output_path(figure, ".svg")})
-    result = fit_aero(args.ride, args.rider_card, args.from_s, args.to_s, args.wind_speed_mps, args.wind_from_deg)
+    result = fit_aero(args.ride, args.rider_card, args.from_s, args.to_s, args.wind_speed_mps, args.wind_from_deg,
+                      crr=args.crr)
     if args.figure:
         plots.save(virtual_elevation_figure(result), Path(args.figure), metadata={"ride": args.ride})
     print(describe(result, as_json=args.json))
