@@ -39,30 +39,31 @@ def road_elevation_m(x_m):
 
 
 def _out_and_back_geometry(s_m):
-    """Road position x (along the road, m), east and north [m] of arc length s on one out-and-back."""
+    """Elevation, east and north [m] of arc length s on one out-and-back."""
     half = ROAD_M + math.pi * TURN_R_M
     s = s_m % (2 * half)
     if s < ROAD_M:
-        return s, 0.0, s
+        return float(road_elevation_m(s)), 0.0, s
     if s < half:  # the turn at the far end, a half circle
         a = (s - ROAD_M) / TURN_R_M
-        return ROAD_M, TURN_R_M * (1 - math.cos(a)), ROAD_M + TURN_R_M * math.sin(a)
+        return float(road_elevation_m(ROAD_M)), TURN_R_M * (1 - math.cos(a)), ROAD_M + TURN_R_M * math.sin(a)
     if s < half + ROAD_M:
         x = ROAD_M - (s - half)
-        return x, 2 * TURN_R_M, x
+        return float(road_elevation_m(x)), 2 * TURN_R_M, x
     a = (s - half - ROAD_M) / TURN_R_M
-    return 0.0, TURN_R_M * (1 + math.cos(a)), -TURN_R_M * math.sin(a)
+    return float(road_elevation_m(0.0)), TURN_R_M * (1 + math.cos(a)), -TURN_R_M * math.sin(a)
 
 
 LOOP_M = 4000.0
 
 
 def _loop_geometry(s_m):
-    """A circular loop of 4 km, its elevation the same rolling profile run round it."""
+    """A circular loop of 4 km over two hills of some 8 m (grades under 2 %): elevation, east, north [m]."""
     s = s_m % LOOP_M
     r = LOOP_M / (2 * math.pi)
     a = s / r
-    return s * ROAD_M / LOOP_M, r * math.sin(a), r * (1 - math.cos(a))
+    h = 200.0 + 8.0 * math.sin(a) ** 2 + 2.0 * math.sin(5 * a)
+    return h, r * math.sin(a), r * (1 - math.cos(a))
 
 
 def _ou(rng, n, dt_s, sd, tau_s):
@@ -77,8 +78,13 @@ def _ou(rng, n, dt_s, sd, tau_s):
     return out
 
 
-def simulate(seed, cda_m2=0.25, crr=0.004, powers_w=(120.0, 380.0, 160.0, 340.0, 200.0, 300.0, 140.0, 360.0), kind="out-and-back",
-             mean_wind_mps=None, dt_s=0.2, noise=1.0, gust_sd_mps=0.25):
+#: One out-and-back (or lap) at each: speeds of some 7 to 13 m/s, which is what tells C_rr
+#: (the same at every speed) from CdA (growing as v²); Chung asks for widely different speeds.
+POWERS_W = (120.0, 380.0, 160.0, 340.0, 200.0, 300.0, 140.0, 360.0)
+
+
+def simulate(seed, cda_m2=0.25, crr=0.004, powers_w=POWERS_W, kind="out-and-back", mean_wind_mps=None,
+             dt_s=0.2, noise=1.0, gust_sd_mps=0.25):
     """1 Hz recorded ride (DataFrame) of a rider with ``cda_m2`` and ``crr`` on the protocol.
 
     Each power is one out-and-back (or one lap). Noise, per second unless said: the rider's
@@ -87,7 +93,9 @@ def simulate(seed, cda_m2=0.25, crr=0.004, powers_w=(120.0, 380.0, 160.0, 340.0,
     mm/s resolution; barometric altitude sd 0.2 m white plus a drift that wanders by about
     1 m over 20 min, stored at 0.2 m; GPS positions sd 3 m. Wind: a steady wind up to 1 m/s
     from any direction (a calm morning, as the protocol asks) plus gusts of sd 0.25 m/s over
-    some 20 s (turbulence of some 20-30 % of such a wind near the ground). Air: 10-25 °C (recorded, as head units do) and 30-80 % humidity (not recorded).
+    some 20 s (turbulence of some 20-30 % of such a wind near the ground). Air: 10-25 °C
+    (recorded, as head units do) and 30-80 % humidity (not recorded). ``noise`` scales all
+    of it but the gusts (``gust_sd_mps``); 0 gives the ride as ridden.
     """
     rng = np.random.default_rng(seed)
     params = ModelParams()
@@ -108,11 +116,10 @@ def simulate(seed, cda_m2=0.25, crr=0.004, powers_w=(120.0, 380.0, 160.0, 340.0,
     s, v, t = 0.0, 3.0, 0.0
     i = 0
     while s < total_m:
-        x, east, north = geometry(s)
-        x2, east2, north2 = geometry(s + 0.5)
+        h, east, north = geometry(s)
+        h2, east2, north2 = geometry(s + 0.5)
         heading = math.degrees(math.atan2(east2 - east, north2 - north))
-        grade = (road_elevation_m(x2) - road_elevation_m(x)) / 0.5 if x2 != x else 0.0
-        h = float(road_elevation_m(x))
+        grade = (h2 - h) / 0.5
         lap = min(int(s // circuit_m), len(powers_w) - 1)
         s_in = s % circuit_m
         coasting = kind == "out-and-back" and (ROAD_M - COAST_M < s_in < ROAD_M or s_in > circuit_m - COAST_M)
@@ -138,13 +145,18 @@ def simulate(seed, cda_m2=0.25, crr=0.004, powers_w=(120.0, 380.0, 160.0, 340.0,
     elev = rec["h_true"] + 0.2 * noise * rng.standard_normal(n) + drift
     east = rec["east_m"] + 3.0 * noise * rng.standard_normal(n)
     north = rec["north_m"] + 3.0 * noise * rng.standard_normal(n)
-    return pd.DataFrame({
+    ride = pd.DataFrame({
         "time_s": rec["time_s"], "power_w": np.round(np.maximum(power, 0.0)),
         "speed_mps": np.round(np.maximum(rec["v_true"] + 0.05 * noise * rng.standard_normal(n), 0.0), 3),
         "elevation_m": np.round(elev / 0.2) * 0.2,
         "lat_deg": LAT0 + north / 111_195.0, "lon_deg": LON0 + east / (111_195.0 * math.cos(math.radians(LAT0))),
         "temperature_c": np.round(temp_c + 0.3 * rng.standard_normal(n)),
     })
+    # The wind blows toward (east, north) = -(sin, cos) of where it comes from.
+    toward = -wind * np.array([math.sin(math.radians(wind_from)), math.cos(math.radians(wind_from))])
+    ride.attrs["truth"] = {"cda_m2": cda_m2, "crr": crr, "wind_toward_en_mps": toward, "temperature_c": temp_c,
+                           "relative_humidity": rh}
+    return ride
 
 
 def write_fit(path, ride, fields=("power", "speed", "altitude", "temperature", "position")):

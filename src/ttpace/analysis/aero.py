@@ -1,36 +1,38 @@
-"""CdA and C_rr from a ride: the virtual elevation method (Chung 2003).
+"""CdA and C_rr from a ride: the virtual elevation method (Chung 2003), on Chung's protocol.
 
 Over each interval of a ride the work of the rider goes into kinetic energy,
 height, rolling resistance and air drag. Solved for the height gained,
 
     m g Δh = η P̄ Δt − ½ M (v₁² − v₀²) − C_rr m g Δs − ½ ρ CdA v̄_a |v̄_a| Δs,
 
-with ``M = m + I/r²`` the inertial mass (the wheels spin up with the bike: the simulator's
-convention, :attr:`ttpace.model.physics.ResolvedPhysics.inertial_mass_kg`), ``Δs = v̄ Δt`` the road distance, ``v̄`` and ``P̄`` the interval's mean speed and
-power, ``v̄_a = v̄ − w`` the air speed with ``w`` the tailwind along the road (calm:
-``w = 0``) and ``cos θ ≈ 1`` in the rolling term (under 0.2 % at 6 %). Summed, it gives a
-*virtual* elevation profile for any (CdA, C_rr); the pair whose profile matches the
-recorded one best, in least squares, is the estimate (the profile is linear in both, so
-the least squares are solved exactly). A constant offset between the two profiles is
-fitted as well. Source: R. Chung, "Estimating CdA with a power meter" (2003), the method
-behind Golden Cheetah's Aerolab.
+with ``M = m + I/r²`` the inertial mass (the wheels spin up with the bike: the
+simulator's convention, ``ResolvedPhysics.inertial_mass_kg``), ``Δs = v̄ Δt`` the road
+distance, ``v̄`` and ``P̄`` the interval's mean speed and power, ``v̄_a = v̄ − w`` the air
+speed with ``w`` the tailwind along the road, and ``cos θ ≈ 1`` in the rolling term
+(under 0.2 % at 6 %). Summed, it gives a *virtual* elevation profile for any (CdA, C_rr).
+Source: R. Chung, "Estimating CdA with a power meter" (2003), the method behind Golden
+Cheetah's Aerolab.
 
 Chung's protocol: the stretch must be laps or out-and-backs (found from the positions,
 :mod:`ttpace.analysis.aero_circuits`), where the rider comes back to the same place and
-so the same height; a ride that does not is refused. The errors of the balance are
-cumulative and serially correlated (gusts, altimeter drift), so the error bars come
-from a moving-block bootstrap, not the least-squares covariance (which was 30-60 times
-too small on real rides). Where one pass cannot tell C_rr from CdA (the bootstrap's
-C_rr spread wider than the prior's), C_rr is bounded by :data:`CRR_PRIOR_MEAN` ±
-:data:`CRR_PRIOR_SD` and CdA follows; ``--crr`` fixes it instead.
+so the same height, ridden at different speeds (C_rr is the same at every speed, drag
+grows as v²); a ride that never comes back is refused. The virtual profile is linear in
+CdA, C_rr and a steady wind (linearised, refitted), and the fit is linear least squares
+of the height gained over one-minute windows (:func:`_design`). The errors of the
+balance are serially correlated (gusts, altimeter drift, a power meter's wander), so the
+error bars come from a moving-block bootstrap (:func:`block_bootstrap`), not the
+least-squares covariance, which was 30-60 times too small on real rides. Where the
+stretch cannot tell C_rr from CdA (the bootstrap's C_rr spread wider than the prior's),
+C_rr is bounded by the prior :data:`CRR_PRIOR_MEAN` ± :data:`CRR_PRIOR_SD` and CdA
+follows; ``--crr`` fixes it instead.
 
 Across a recording gap (longer than :data:`ttpace.inputs.mmp.MAX_FILLED_GAP_S`) or an interval
 without a power, speed or elevation reading, nothing is known of the work done: the
 virtual profile takes the recorded change there and is fitted only elsewhere.
-Mass and drivetrain efficiency come from the rider card and the ``realistic``
-physics profile (:func:`ttpace.model.physics.resolve`); air density from the recorded
-elevation, the ride's temperature and humidity where recorded, else the planning
-defaults (20 °C, 50 %).
+Mass, wheel inertia and drivetrain efficiency come from the rider card and the
+``realistic`` physics profile (:func:`ttpace.model.physics.resolve`); air density from
+the recorded elevation, the ride's temperature and humidity where recorded, else the
+planning defaults (20 °C, 50 %).
 """
 
 from __future__ import annotations
