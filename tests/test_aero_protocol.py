@@ -99,4 +99,4 @@ def test_laps_give_back_cda_and_crr(tmp_path):
         assert res["protocol"] == "8 laps"
         for name in ("cda_m2", "crr"):
             assert abs(res[name] - ride.attrs["truth"][name]) < 3 * res[f"{name}_stderr"]
-        assert res[f"cda_m2_stderr"] < 0.03 * ride.attrs["truth"]["cda_m2"]
+        assert res["cda_m2_stderr"] < 0.03 * ride.attrs["truth"]["cda_m2"]

@@ -443,8 +443,8 @@ def _wind_report(wind_en):
     if wind_en is None:
         return None
     speed = float(np.hypot(*wind_en))
-    return {"speed_mps": speed, "from_deg": float(np.degrees(np.arctan2(-wind_en[0], -wind_en[1])) % 360.0),
-            "note": "along the axes the headings measure it (an out-and-back: along its road only)"}
+    # Only along the axes the headings measure it (an out-and-back: along its road only).
+    return {"speed_mps": speed, "from_deg": float(np.degrees(np.arctan2(-wind_en[0], -wind_en[1])) % 360.0)}
 
 
 def _warn(path, asked, t, cda, cda_se, crr_fit, crr_from, rmse_m):
