@@ -115,7 +115,8 @@ def test_c_rr_that_one_speed_cannot_separate_comes_from_the_prior(tmp_path, caps
     card.write_text(f"name: Synthetic\nmass_kg: {MASS_KG}\nbike_mass_kg: {BIKE_KG}\n")
     out, err = _aero_json(capsys, path, "--rider-card", card)
     assert out["crr_from"] == "prior" and out["crr_stderr"] <= aero.CRR_PRIOR_SD
-    assert "cannot tell C_rr from CdA; C_rr is the prior's (0.0045 ± 0.0012" in err
+    assert "cannot tell C_rr from CdA (its own C_rr spread is wider than the prior's); C_rr is bounded by the " \
+           "prior (0.0045 ± 0.0012, assumption" in err
     assert abs(out["cda_m2"] - CDA_M2) < 3 * out["cda_m2_stderr"]
     fixed, _ = _aero_json(capsys, path, "--rider-card", card, "--crr", CRR)
     assert fixed["crr"] == CRR and fixed["crr_from"] == "fixed (--crr)" and fixed["crr_stderr"] == 0.0

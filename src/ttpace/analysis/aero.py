@@ -454,8 +454,9 @@ def _warn(path, asked, t, cda, cda_se, crr_fit, crr_from, rmse_m):
                     "to %g s only (a timer stop, --to-s past the ride's end, or road before the first pass at the "
                     "start), and the fit is of those", path, asked[0], asked[1], t[0], t[-1])
     if crr_from == "prior":
-        log.warning("%s: this stretch cannot tell C_rr from CdA; C_rr is the prior's (%.4f ± %.4f, %s), and CdA "
-                    "with it: ride laps or out-and-backs at two or more speeds to measure both", path,
+        log.warning("%s: this stretch cannot tell C_rr from CdA (its own C_rr spread is wider than the prior's); "
+                    "C_rr is bounded by the prior (%.4f ± %.4f, %s), and CdA with it: ride laps or out-and-backs "
+                    "at two or more speeds to measure both", path,
                     CRR_PRIOR_MEAN, CRR_PRIOR_SD, CRR_PRIOR_SOURCE)
     elif crr_from == "data" and crr_fit > PLAUSIBLE_ROAD_CRR:
         # Braking and freewheeling into stops look like rolling resistance to the method (energy
@@ -485,9 +486,10 @@ def describe(result: dict, as_json=False) -> str:
     def pm(x, fmt):
         return "undetermined" if x is None else format(x, fmt)
 
+    source = {"data": "", "prior": ", bounded by the prior"}.get(out["crr_from"], ", fixed")
     return (f"CdA {out['cda_m2']:.4f} m² (± {pm(out['cda_m2_stderr'], '.4f')}), C_rr {out['crr']:.5f} "
-            f"(± {pm(out['crr_stderr'], '.5f')}), elevation rmse {out['rmse_elevation_m']:.2f} m over "
-            f"{out['n_points']} readings, {out['segment']['from_s']:g}-{out['segment']['to_s']:g} s")
+            f"(± {pm(out['crr_stderr'], '.5f')}{source}) on {out['protocol']}, elevation rmse "
+            f"{out['rmse_elevation_m']:.2f} m over {out['n_points']} readings, {out['segment']['from_s']:g}-{out['segment']['to_s']:g} s")
 
 
 def virtual_elevation_figure(result: dict, title: str = ""):
