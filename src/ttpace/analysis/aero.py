@@ -489,7 +489,8 @@ def describe(result: dict, as_json=False) -> str:
     source = {"data": "", "prior": ", bounded by the prior"}.get(out["crr_from"], ", fixed")
     return (f"CdA {out['cda_m2']:.4f} m² (± {pm(out['cda_m2_stderr'], '.4f')}), C_rr {out['crr']:.5f} "
             f"(± {pm(out['crr_stderr'], '.5f')}{source}) on {out['protocol']}, elevation rmse "
-            f"{out['rmse_elevation_m']:.2f} m over {out['n_points']} readings, {out['segment']['from_s']:g}-{out['segment']['to_s']:g} s")
+            f"{out['rmse_elevation_m']:.2f} m over {out['n_points']} readings, "
+            f"{out['segment']['from_s']:g}-{out['segment']['to_s']:g} s")
 
 
 def virtual_elevation_figure(result: dict, title: str = ""):
