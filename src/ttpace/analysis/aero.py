@@ -63,10 +63,10 @@ POORLY_DETERMINED_CDA_FRACTION = 0.25
 #: said (a timer stop, or --to-s past the ride's end) [s].
 STRETCH_SHORTFALL_S = 30.0
 #: Elevation rmse [m] above which the virtual elevation does not follow the recorded one: a
-#: head unit's barometric altitude drifts by some 1-3 m over a ride, and a stretch of steady
-#: riding that the power balance explains follows it to within that (the README's stretch of
-#: the Edge 810 ride: 3.5 m); 15-25 m (whole rides with stops, a stretch with braked
-#: descents) means energy lost that the power meter did not see, and a CdA to distrust.
+#: head unit's barometric altitude drifts by some 1-3 m over a ride, and laps the power balance
+#: explains follow it to within that (the synthetic protocol rides of the tests, with drift,
+#: gusts and a power meter's wander: 1.6 m on average); 11-45 m (the real whole rides, with
+#: stops and braked descents) means energy lost that the power meter did not see.
 POOR_FIT_RMSE_M = 5.0
 #: Prior on C_rr where the stretch cannot measure it [-]. An assumption, with its reasoning:
 #: road tyres on a drum measure 0.002-0.004 (the model's 0.0025 is such a drum figure), and
@@ -172,7 +172,7 @@ def ride_series(path, from_s=None, to_s=None, frame=None):
             valid)
 
 
-def _air_density(df, h, path):
+def _air_density(df, h):
     """Air density at every reading [kg/m³], and what was assumed for it.
 
     The ride's own temperature (per reading) where the head unit recorded one, its relative
@@ -399,7 +399,7 @@ def fit_aero(path, card_path, from_s=None, to_s=None, wind_speed_mps=0.0, wind_f
     keep = slice(lo, hi + 1)
     t, v, p, h, valid = t[keep], v[keep], p[keep], h[keep], valid[lo:hi]
     df = df.iloc[keep].reset_index(drop=True)
-    rho, air_assumed, temperature_c = _air_density(df, h, path)
+    rho, air_assumed, temperature_c = _air_density(df, h)
     heading = _headings_deg(df)
     mass, inertial, eta = phys.moving_mass_kg, phys.inertial_mass_kg, phys.drivetrain_efficiency
     if wind_speed_mps:  # the wind given is taken as it is
