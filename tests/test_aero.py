@@ -3,6 +3,7 @@ warnings, and the real rides of shared/data/rides."""
 
 import json
 
+import numpy as np
 import pytest
 from aero_synth import BIKE_KG, MASS_KG, simulate, write_fit
 
@@ -196,3 +197,31 @@ def test_real_rides(shared_data, tmp_path, capsys):
     assert cli(["aero", str(rides / "4078723797.fit"), "--rider-card", str(card), "--from-s", "600",
                 "--to-s", "2400"]) == 2
     assert "positions: no laps or out-and-back" in capsys.readouterr().err
+
+
+def _track(east_m, north_m):
+    """Latitudes and longitudes of points east and north of 45° N, 7° E [m]."""
+    return 45.0 + np.asarray(north_m) / 111_195.0, 7.0 + np.asarray(east_m) / (111_195.0 * np.cos(np.radians(45.0)))
+
+
+def test_circuits_are_found_from_positions():
+    """An out-and-back of 1 km (the way back 8 m to the side: the other side of the road) is one
+    out-and-back; three times round a 2 km circle are three laps; pottering within 200 m of the
+    start (under MIN_EXCURSION_M, 300 m) and a road that ends 1 km away are neither."""
+    from ttpace.analysis.aero_circuits import find_circuits
+
+    x = np.arange(0, 1000, 10.0)
+    lat, lon = _track(np.r_[np.zeros(x.size), np.full(x.size, 8.0)], np.r_[x, x[::-1]])
+    found = find_circuits("oab.fit", lat, lon)
+    assert found.kinds == ["out-and-back"] and found.bounds[0] == 0 and found.bounds[-1] == 2 * x.size - 1
+    a = np.linspace(0, 3 * 2 * np.pi, 600, endpoint=False)
+    r = 2000 / (2 * np.pi)
+    lat, lon = _track(r * np.sin(a), r * (1 - np.cos(a)))
+    assert find_circuits("laps.fit", np.r_[lat, lat[:1]], np.r_[lon, lon[:1]]).describe() == "3 laps"
+    lat, lon = _track(200 * np.sin(a), 0 * a)
+    with pytest.raises(InputError, match="potter.fit: positions: no laps or out-and-back"):
+        find_circuits("potter.fit", lat, lon)
+    lat, lon = _track(0 * x, x)
+    # 990 m on the sphere the track was laid out on; WGS84's ellipsoid there says 989 m.
+    with pytest.raises(InputError, match="the stretch ends 989 m from where it starts"):
+        find_circuits("road.fit", lat, lon)

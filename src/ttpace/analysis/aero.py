@@ -198,10 +198,10 @@ def _air_density(df, h):
 def _headings_deg(df):
     """Direction of travel at every reading [deg from north], from positions smoothed over 5 s
     (a head unit's GPS scatters by metres, its readings 10-15 m apart: a raw bearing swings 20°)."""
-    lat, lon = df["lat_deg"].to_numpy(float), df["lon_deg"].to_numpy(float)
-    ok = np.isfinite(lat) & np.isfinite(lon)
-    east, north, _ = local_enu_m(np.where(ok, lat, lat[ok][0]), np.where(ok, lon, lon[ok][0]), 0.0,
-                                 lat[ok][0], lon[ok][0], 0.0)
+    # A reading without a position keeps the last one seen (find_circuits has made sure there are some).
+    pos = df[["lat_deg", "lon_deg"]].ffill().bfill()
+    lat, lon = pos["lat_deg"].to_numpy(float), pos["lon_deg"].to_numpy(float)
+    east, north, _ = local_enu_m(lat, lon, 0.0, lat[0], lon[0], 0.0)
     kernel = np.ones(5) / 5
     e = np.convolve(np.pad(east, 2, mode="edge"), kernel, mode="valid")
     n = np.convolve(np.pad(north, 2, mode="edge"), kernel, mode="valid")
