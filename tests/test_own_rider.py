@@ -53,7 +53,7 @@ def test_readme_walkthrough_end_to_end(shared_data, tmp_path, monkeypatch, capsy
     fit_out = json.loads(said["fit"].out)
     assert (round(fit_out["cp_w"], 1), round(fit_out["w_prime_j"] / 1000, 1)) == (323.7, 3.1)
     assert "W' of 3.1 kJ is under 5 kJ" in said["fit"].err
-    assert "CdA 0.4040 m² (± 0.0167), C_rr 0.00736 (± 0.00098, bounded by the prior) on 2 laps" in said["aero"].out
+    assert "CdA 0.4032 m² (± 0.0166), C_rr 0.00739 (± 0.00098, bounded by the prior) on 2 laps" in said["aero"].out
     assert "cannot tell C_rr from CdA" in said["aero"].err
     assert "misses the recorded one by 11.1 m rms" in said["aero"].err
 

@@ -281,7 +281,7 @@ def _profile_gap_m(inc, theta):
 
 
 def block_bootstrap(inc, block_n, n_boot=N_BOOTSTRAP, crr_fixed=None, seed=0):
-    """Parameters (all but the offset) of ``n_boot`` rides made of drawn stretches of ``block_n`` intervals.
+    """Parameters (as :func:`_solve`) of ``n_boot`` rides made of drawn stretches of ``block_n`` intervals.
 
     A moving-block bootstrap (Künsch 1989): the errors of the balance are serially correlated
     (gusts, the altimeter's drift, a power meter's slow wander), so resampling single seconds,
@@ -323,11 +323,15 @@ def wind_axes(heading_deg, inc_weight):
     other); across it, only the turns see it, and a component fitted from them would be noise:
     an axis is kept where the weighted headings' spread along it is over a tenth of the largest.
     """
-    hd = np.radians(0.5 * (heading_deg[1:] + heading_deg[:-1]))
-    u = np.column_stack([np.sin(hd), np.cos(hd)]) * inc_weight[:, None]
+    hd = np.radians(heading_deg)
+    # The interval's direction as the mean of its ends' unit vectors: a mean of the angles
+    # would make 179° and -179° (both south) north.
+    unit = np.column_stack([np.sin(hd[1:]) + np.sin(hd[:-1]), np.cos(hd[1:]) + np.cos(hd[:-1])])
+    unit /= np.maximum(np.hypot(unit[:, 0], unit[:, 1]), 1e-12)[:, None]
+    u = unit * inc_weight[:, None]
     vals, vecs = np.linalg.eigh(u.T @ u)
     keep = vals > 0.1 * vals.max() if vals.max() > 0 else np.zeros(2, bool)
-    return [vecs[:, k] for k in range(2) if keep[k]], np.column_stack([np.sin(hd), np.cos(hd)])
+    return [vecs[:, k] for k in range(2) if keep[k]], unit
 
 
 def _fit_wind(series, crr_fixed, iterations=4):
