@@ -25,10 +25,10 @@ studies:
   wind_grid: {speeds_mps: [0, 5, 10], directions: 8}
   random_winds: 2000
   missed_targets: {races: 300}
-  convergence: {n: [100, 300, 1000]}
-# 300 draws per race and model keep the validation job to about a minute per race;
-# the README's intervals come from the full 1,000 of config.yaml.
-validation: {samples: 300}
+  convergence: {n: [100, 300]}
+# 150 draws per race and model keep the validation job to some 20 s a race (each draw's ride is
+# searched: 3 rounds of 63 multiples); the README's intervals come from the full 1,000 of config.yaml.
+validation: {samples: 150}
 # The team plans (workflow/rules/teams.smk) on a shorter search, in races of the line (the
 # same plans on any node, so the SLURM run's equal the local run's): 2,000 a plan and 300 a
 # team of the roster screen, about the 10 s and 1.5 s the former wall-time budgets gave here
