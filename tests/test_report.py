@@ -60,7 +60,7 @@ def test_index_captions_give_the_numbers_of_the_config_used(tmp_path):
     # The two runs differ in every number checked below, so a caption fixed to either fails for the other.
     assert (full.studies.random_winds, full.studies.missed_targets.races, full.validation.samples) == (10000, 1000,
                                                                                                        1000)
-    assert (ci.studies.random_winds, ci.studies.missed_targets.races, ci.validation.samples) == (2000, 300, 300)
+    assert (ci.studies.random_winds, ci.studies.missed_targets.races, ci.validation.samples) == (2000, 300, 150)
     report = fake_report(tmp_path)
     pages = {}
     for name, cfg in (("full", full), ("ci", ci)):
