@@ -90,6 +90,19 @@ WINDOW_N = 60
 N_BOOTSTRAP = 400
 
 
+def _intervals(time_s, speed_mps, power_w, elevation_m, air_density_kgpm3, tailwind_mps):
+    """The readings as arrays, and per interval between them (trapezoids): its duration [s], road
+    distance [m], air speed along the road [m/s] and mean air density [kg/m³]."""
+    t, v, p, h = (np.asarray(x, float) for x in (time_s, speed_mps, power_w, elevation_m))
+    rho = np.broadcast_to(np.asarray(air_density_kgpm3, float), t.shape)
+    tail = np.broadcast_to(np.asarray(tailwind_mps, float), t.shape)
+    dt = np.diff(t)
+    v_mid = 0.5 * (v[1:] + v[:-1])
+    ds = v_mid * dt
+    va = v_mid - 0.5 * (tail[1:] + tail[:-1])
+    return t, v, p, h, dt, ds, va, 0.5 * (rho[1:] + rho[:-1])
+
+
 def virtual_elevation_m(time_s, speed_mps, power_w, elevation_m, cda_m2, crr, mass_kg, drivetrain_efficiency,
                         air_density_kgpm3, tailwind_mps=0.0, valid=None, g_mps2=ph.G_MPS2,
                         inertial_mass_kg=None):
@@ -110,19 +123,11 @@ def virtual_elevation_m(time_s, speed_mps, power_w, elevation_m, cda_m2, crr, ma
     tailwind_mps : array (n,) or float [m/s]  wind along the direction of travel
     valid : bool array (n − 1,), optional  intervals where the balance holds
     """
-    t = np.asarray(time_s, float)
-    v = np.asarray(speed_mps, float)
-    p = np.asarray(power_w, float)
-    h = np.asarray(elevation_m, float)
-    rho = np.broadcast_to(np.asarray(air_density_kgpm3, float), t.shape)
-    w = np.broadcast_to(np.asarray(tailwind_mps, float), t.shape)
-    dt = np.diff(t)
-    v_mid = 0.5 * (v[1:] + v[:-1])
-    ds = v_mid * dt
-    va = v_mid - 0.5 * (w[1:] + w[:-1])
+    t, v, p, h, dt, ds, va, rho_mid = _intervals(time_s, speed_mps, power_w, elevation_m, air_density_kgpm3,
+                                                 tailwind_mps)
     work = drivetrain_efficiency * 0.5 * (p[1:] + p[:-1]) * dt
     kinetic = 0.5 * (mass_kg if inertial_mass_kg is None else inertial_mass_kg) * (v[1:] ** 2 - v[:-1] ** 2)
-    drag = 0.5 * 0.5 * (rho[1:] + rho[:-1]) * cda_m2 * va * np.abs(va) * ds
+    drag = 0.5 * rho_mid * cda_m2 * va * np.abs(va) * ds
     dh = (work - kinetic - crr * mass_kg * g_mps2 * ds - drag) / (mass_kg * g_mps2)
     if valid is not None:
         dh = np.where(valid, dh, np.diff(h))
@@ -220,14 +225,7 @@ def energy_increments(t, v, p, h, rho, tail, valid, mass_kg, inertial_mass_kg, e
     ``∂(v_a|v_a|)/∂w = −2|v_a| (ŵ·heading)`` (linearised about ``tail``). Intervals not ``valid``
     are zero in all: the profile takes the recorded change there and they weigh nothing.
     """
-    t, v, p, h = (np.asarray(x, float) for x in (t, v, p, h))
-    rho = np.broadcast_to(np.asarray(rho, float), t.shape)
-    tail = np.broadcast_to(np.asarray(tail, float), t.shape)
-    dt = np.diff(t)
-    v_mid = 0.5 * (v[1:] + v[:-1])
-    ds = v_mid * dt
-    va = v_mid - 0.5 * (tail[1:] + tail[:-1])
-    rho_mid = 0.5 * (rho[1:] + rho[:-1])
+    t, v, p, h, dt, ds, va, rho_mid = _intervals(t, v, p, h, rho, tail)
     mg = mass_kg * g_mps2
     a = (eta * 0.5 * (p[1:] + p[:-1]) * dt - 0.5 * inertial_mass_kg * (v[1:] ** 2 - v[:-1] ** 2)) / mg
     b = 0.5 * rho_mid * va * np.abs(va) * ds / mg
