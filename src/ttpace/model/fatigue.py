@@ -130,8 +130,8 @@ def curve_time_to_exhaustion_s(power_w, rider: dict):
         lo = np.full(target.shape, np.log(1e-9))
         # Far enough out that the A term takes the curve below any power asked for.
         hi = np.full(target.shape, np.log(TCPMAX_S) + (cp + wp / TCPMAX_S - min(target.min(), 0.0)) / a + 1.0)
-        # Imported here: scipy.optimize costs a quarter of a second to import, and every command that
-        # simulates imports this module, while only an inverse of the curve needs the root finder.
+        # Imported here: scipy.optimize (with scipy.spatial) costs a quarter of a second to import, and
+        # the jobs that draw, tabulate or export import this module without inverting the curve.
         from scipy.optimize import elementwise
 
         res = elementwise.find_root(excess, (lo, hi), args=(target,),

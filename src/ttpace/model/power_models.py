@@ -61,8 +61,8 @@ def omni_pd_time_to_exhaustion(power_w, cp_w, w_prime_j, pmax_w, a_w, tcpmax_s=T
         # P(1e-9 s) is within 1e-6 of Pmax; P(1e12 s) is at or below CP + 1e-8 W'/s: the root lies inside
         # for any power not pathologically close to the ends of the range.
         lo, hi = np.full(target.shape, np.log(1e-9)), np.full(target.shape, np.log(1e12))
-        # Imported here: scipy.optimize costs a quarter of a second to import, and every command that
-        # simulates imports this module, while only an inverse of the curve needs the root finder.
+        # Imported here: scipy.optimize (with scipy.spatial) costs a quarter of a second to import, and
+        # the jobs that draw, tabulate or export import this module without inverting the curve.
         from scipy.optimize import elementwise
 
         res = elementwise.find_root(excess, (lo, hi), args=(target,),
