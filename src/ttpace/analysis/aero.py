@@ -484,13 +484,9 @@ def describe(result: dict, as_json=False) -> str:
     out = {k: v for k, v in result.items() if k != "profile"}
     if as_json:
         return json.dumps(out, indent=2)
-
-    def pm(x, fmt):
-        return "undetermined" if x is None else format(x, fmt)
-
     source = {"data": "", "prior": ", bounded by the prior"}.get(out["crr_from"], ", fixed")
-    return (f"CdA {out['cda_m2']:.4f} m² (± {pm(out['cda_m2_stderr'], '.4f')}), C_rr {out['crr']:.5f} "
-            f"(± {pm(out['crr_stderr'], '.5f')}{source}) on {out['protocol']}, elevation rmse "
+    return (f"CdA {out['cda_m2']:.4f} m² (± {out['cda_m2_stderr']:.4f}), C_rr {out['crr']:.5f} "
+            f"(± {out['crr_stderr']:.5f}{source}) on {out['protocol']}, elevation rmse "
             f"{out['rmse_elevation_m']:.2f} m over {out['n_points']} readings, "
             f"{out['segment']['from_s']:g}-{out['segment']['to_s']:g} s")
 

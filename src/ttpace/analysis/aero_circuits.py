@@ -39,11 +39,6 @@ class Circuits:
 
     bounds: list  # reading index of each pass at the start, first to last
     kinds: list  # "lap" or "out-and-back", one per circuit
-    end_gap_m: float  # distance of the stretch's last position from its first [m]
-
-    @property
-    def n(self) -> int:
-        return len(self.kinds)
 
     def describe(self) -> str:
         counts = {k: self.kinds.count(k) for k in ("out-and-back", "lap") if k in self.kinds}
@@ -102,4 +97,4 @@ def find_circuits(path, lat_deg, lon_deg) -> Circuits:
                          "method needs the rider back where the stretch starts (Chung's protocol): choose "
                          "--from-s/--to-s around laps or an out-and-back")
     kinds = [_kind(east[a:b + 1], north[a:b + 1]) for a, b in zip(bounds[:-1], bounds[1:])]
-    return Circuits(bounds=bounds, kinds=kinds, end_gap_m=float(dist[-1]))
+    return Circuits(bounds=bounds, kinds=kinds)
